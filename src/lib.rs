@@ -1,0 +1,11 @@
+//! Precision motion stage with LuGre friction, with (System beta) and without (System alpha) a
+//! friction isolator, after "Friction Induced Instability and Vibration in a Precision Motion Stage
+//! with a Friction Isolator" (Wang, Dong, Barry, Okwudire).
+//!
+//! Layers, from the bottom: [`model`] (the paper's equations), [`ode`] (the contract between a
+//! system and an integrator), [`solver`] (integrators), [`analysis`] (linear stability).
+
+pub mod analysis;
+pub mod model;
+pub mod ode;
+pub mod solver;

@@ -1,0 +1,400 @@
+//! Systems alpha and beta in absolute coordinates: the only place where the paper's state
+//! equations (Eq. originalSS with Eq. fullController) are written.
+//!
+//! - alpha, `x = [q_t, v_t, z, e_int]`: one body of mass `m_alpha = m_t + m_b`, friction on it,
+//!   `v = v_t`.
+//! - beta, `x = [q_t, q_b, v_t, v_b, z, e_int]`: table and bearing coupled by the isolator
+//!   `f_FI = k_FI (q_b - q_t) + c_FI (v_b - v_t)`; friction on the bearing, `v = v_b`; the
+//!   actuator acts on the table.
+//!
+//! `e_int = integral of (q_t - r) dt`, so the paper's `epsilon_i = k_i e_int` (NOTES.md).
+
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use super::lugre::LuGre;
+use super::params::{Options, Params, ReferenceSource};
+use crate::ode::OdeSystem;
+
+/// The two systems of the paper.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum System {
+    /// Conventional stage, one body.
+    Alpha,
+    /// Stage with the friction isolator, table and bearing.
+    Beta,
+}
+
+impl System {
+    pub fn name(self) -> &'static str {
+        match self {
+            System::Alpha => "alpha",
+            System::Beta => "beta",
+        }
+    }
+
+    /// Number of continuous states.
+    pub fn n_states(self) -> usize {
+        match self {
+            System::Alpha => 4,
+            System::Beta => 6,
+        }
+    }
+}
+
+/// The input values of the model at one instant (the FMU inputs `r`, `r_dot`, `r_ddot`, `F_ext`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Inputs {
+    pub r: f64,
+    pub r_dot: f64,
+    pub r_ddot: f64,
+    pub f_ext: f64,
+}
+
+impl Inputs {
+    /// The values in the fixed order `[r, r_dot, r_ddot, F_ext]`.
+    pub fn to_array(self) -> [f64; 4] {
+        [self.r, self.r_dot, self.r_ddot, self.f_ext]
+    }
+
+    pub fn from_array(a: [f64; 4]) -> Self {
+        Self {
+            r: a[0],
+            r_dot: a[1],
+            r_ddot: a[2],
+            f_ext: a[3],
+        }
+    }
+}
+
+/// Inputs over a communication interval: `value + slope (t - t0)`. A zero slope holds the
+/// inputs constant; a non-zero one is FMI's first-order input interpolation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InputSignal {
+    pub t0: f64,
+    pub value: Inputs,
+    pub slope: Inputs,
+}
+
+impl InputSignal {
+    /// Constant inputs.
+    pub fn constant(value: Inputs) -> Self {
+        Self {
+            t0: 0.0,
+            value,
+            slope: Inputs::default(),
+        }
+    }
+
+    #[inline]
+    pub fn at(&self, t: f64) -> Inputs {
+        let dt = t - self.t0;
+        Inputs {
+            r: self.value.r + self.slope.r * dt,
+            r_dot: self.value.r_dot + self.slope.r_dot * dt,
+            r_ddot: self.value.r_ddot + self.slope.r_ddot * dt,
+            f_ext: self.value.f_ext + self.slope.f_ext * dt,
+        }
+    }
+}
+
+/// The reference in use: `r`, `r'`, `r''`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Reference {
+    pub r: f64,
+    pub r_dot: f64,
+    pub r_ddot: f64,
+}
+
+/// Every output that is not a state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outputs {
+    /// Reference in use.
+    pub r_ref: f64,
+    /// `e = q_t - r`.
+    pub e: f64,
+    /// `e' = v_t - r'`.
+    pub e_dot: f64,
+    /// `e_b = q_b - r` (beta; equals `e` for alpha, where table and bearing are one body).
+    pub e_b: f64,
+    /// Friction force `f_f` on the sliding body.
+    pub f_friction: f64,
+    /// Isolator force on the table `f_FI` (beta; 0 for alpha).
+    pub f_fi: f64,
+    /// Force of the internal controller `u = u_b + u_f` (0 in plant-only mode).
+    pub f_control: f64,
+}
+
+/// A stage with `N` states: `Stage<4>` is System alpha, `Stage<6>` System beta.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Stage<const N: usize> {
+    pub params: Params,
+    pub options: Options,
+    pub input: InputSignal,
+}
+
+pub type Alpha = Stage<4>;
+pub type Beta = Stage<6>;
+
+/// Partial derivatives of the controller force `u` with respect to `q_t`, `v_t`, `e_int`.
+struct ControlSlopes {
+    d_qt: f64,
+    d_vt: f64,
+    d_eint: f64,
+}
+
+impl<const N: usize> Stage<N> {
+    pub fn new(params: Params, options: Options) -> Self {
+        Self {
+            params,
+            options,
+            input: InputSignal::default(),
+        }
+    }
+
+    /// The reference at time `t`: the internal ramp `r = v_r t` or the external inputs.
+    #[inline]
+    pub fn reference(&self, t: f64) -> Reference {
+        match self.options.reference_source {
+            ReferenceSource::InternalRamp => Reference {
+                r: self.params.v_r * t,
+                r_dot: self.params.v_r,
+                r_ddot: 0.0,
+            },
+            ReferenceSource::External => {
+                let u = self.input.at(t);
+                Reference {
+                    r: u.r,
+                    r_dot: u.r_dot,
+                    r_ddot: u.r_ddot,
+                }
+            }
+        }
+    }
+
+    /// `u = u_b + u_f`, Eq. (linearPIDStructure) and Eq. (fullController):
+    /// `u_b = -k_i e_int - k_p e - k_d e'`, `u_f = (m_t + m_b) r''`.
+    #[inline]
+    fn control_force(&self, q_t: f64, v_t: f64, e_int: f64, re: &Reference) -> f64 {
+        if !self.options.use_internal_controller {
+            return 0.0;
+        }
+        let p = &self.params;
+        let u_b = -p.k_i * e_int - p.k_p * (q_t - re.r) - p.k_d * (v_t - re.r_dot);
+        let u_f = if self.options.use_feedforward {
+            p.m_alpha() * re.r_ddot
+        } else {
+            0.0
+        };
+        u_b + u_f
+    }
+
+    fn control_slopes(&self) -> ControlSlopes {
+        if self.options.use_internal_controller {
+            ControlSlopes {
+                d_qt: -self.params.k_p,
+                d_vt: -self.params.k_d,
+                d_eint: -self.params.k_i,
+            }
+        } else {
+            ControlSlopes {
+                d_qt: 0.0,
+                d_vt: 0.0,
+                d_eint: 0.0,
+            }
+        }
+    }
+
+    /// `d u / d [r, r_dot, r_ddot]` in external-reference mode (zero for the internal ramp).
+    fn control_input_slopes(&self) -> [f64; 3] {
+        let external = self.options.reference_source == ReferenceSource::External;
+        if !external || !self.options.use_internal_controller {
+            return [0.0; 3];
+        }
+        let ff = if self.options.use_feedforward {
+            self.params.m_alpha()
+        } else {
+            0.0
+        };
+        [self.params.k_p, self.params.k_d, ff]
+    }
+
+    fn external_reference(&self) -> bool {
+        self.options.reference_source == ReferenceSource::External
+    }
+
+    #[inline]
+    fn lugre(&self) -> LuGre {
+        LuGre::from(&self.params)
+    }
+}
+
+impl OdeSystem<4> for Alpha {
+    #[inline]
+    fn rhs(&self, t: f64, x: &SVector<f64, 4>) -> SVector<f64, 4> {
+        let (q_t, v_t, z, e_int) = (x[0], x[1], x[2], x[3]);
+        let re = self.reference(t);
+        let f_ext = self.input.at(t).f_ext;
+        let fr = self.lugre().eval(v_t, z);
+        let u = self.control_force(q_t, v_t, e_int, &re);
+        SVector::<f64, 4>::new(
+            v_t,
+            (-fr.force + u + f_ext) / self.params.m_alpha(),
+            fr.z_dot,
+            q_t - re.r,
+        )
+    }
+
+    fn jacobian(&self, _t: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 4, 4> {
+        let fr = self.lugre().eval(x[1], x[2]);
+        let c = self.control_slopes();
+        let m = self.params.m_alpha();
+        #[rustfmt::skip]
+        let j = SMatrix::<f64, 4, 4>::new(
+            0.0,        1.0,                          0.0,               0.0,
+            c.d_qt / m, (c.d_vt - fr.dforce_dv) / m,  -fr.dforce_dz / m, c.d_eint / m,
+            0.0,        fr.dzdot_dv,                  fr.dzdot_dz,       0.0,
+            1.0,        0.0,                          0.0,               0.0,
+        );
+        j
+    }
+}
+
+impl OdeSystem<6> for Beta {
+    #[inline]
+    fn rhs(&self, t: f64, x: &SVector<f64, 6>) -> SVector<f64, 6> {
+        let (q_t, q_b, v_t, v_b, z, e_int) = (x[0], x[1], x[2], x[3], x[4], x[5]);
+        let p = &self.params;
+        let re = self.reference(t);
+        let f_ext = self.input.at(t).f_ext;
+        let fr = self.lugre().eval(v_b, z);
+        let f_fi = p.k_fi * (q_b - q_t) + p.c_fi * (v_b - v_t);
+        let u = self.control_force(q_t, v_t, e_int, &re);
+        SVector::<f64, 6>::from([
+            v_t,
+            v_b,
+            (f_fi + u + f_ext) / p.m_t,
+            (-f_fi - fr.force) / p.m_b,
+            fr.z_dot,
+            q_t - re.r,
+        ])
+    }
+
+    fn jacobian(&self, _t: f64, x: &SVector<f64, 6>) -> SMatrix<f64, 6, 6> {
+        let p = &self.params;
+        let fr = self.lugre().eval(x[3], x[4]);
+        let c = self.control_slopes();
+        let (mt, mb, k, cf) = (p.m_t, p.m_b, p.k_fi, p.c_fi);
+        #[rustfmt::skip]
+        let j = SMatrix::<f64, 6, 6>::from_row_slice(&[
+            0.0,               0.0,     1.0,               0.0,                       0.0,               0.0,
+            0.0,               0.0,     0.0,               1.0,                       0.0,               0.0,
+            (c.d_qt - k) / mt, k / mt,  (c.d_vt - cf) / mt, cf / mt,                  0.0,               c.d_eint / mt,
+            k / mb,            -k / mb, cf / mb,           (-cf - fr.dforce_dv) / mb, -fr.dforce_dz / mb, 0.0,
+            0.0,               0.0,     0.0,               fr.dzdot_dv,               fr.dzdot_dz,       0.0,
+            1.0,               0.0,     0.0,               0.0,                       0.0,               0.0,
+        ]);
+        j
+    }
+}
+
+/// What the layers above need of either system beyond the right-hand side.
+pub trait StageModel<const N: usize>: OdeSystem<N> {
+    const SYSTEM: System;
+    /// State names in state order, as the FMU's variables are called.
+    const STATE_NAMES: [&'static str; N];
+    /// Index of the sliding body's velocity (`v` of the LuGre model) and of `z`.
+    const V_INDEX: usize;
+    const Z_INDEX: usize;
+
+    /// The non-state outputs at `(t, x)`.
+    fn outputs(&self, t: f64, x: &SVector<f64, N>) -> Outputs;
+
+    /// `d f / d [r, r_dot, r_ddot, F_ext]` at any state (the right-hand side is linear in them).
+    fn input_jacobian(&self) -> SMatrix<f64, N, 4>;
+
+    /// Typical magnitudes of the states, for absolute tolerances and FMI `nominal` values:
+    /// 1 mm for positions, 10 mm/s for velocities, `f_C / sigma_0` for `z`, 1 mm s for `e_int`.
+    fn state_nominals(&self) -> SVector<f64, N>;
+}
+
+fn nominal_z(p: &Params) -> f64 {
+    p.f_c / p.sigma_0
+}
+
+impl StageModel<4> for Alpha {
+    const SYSTEM: System = System::Alpha;
+    const STATE_NAMES: [&'static str; 4] = ["q_t", "v_t", "z", "e_int"];
+    const V_INDEX: usize = 1;
+    const Z_INDEX: usize = 2;
+
+    fn outputs(&self, t: f64, x: &SVector<f64, 4>) -> Outputs {
+        let re = self.reference(t);
+        Outputs {
+            r_ref: re.r,
+            e: x[0] - re.r,
+            e_dot: x[1] - re.r_dot,
+            e_b: x[0] - re.r,
+            f_friction: self.lugre().force(x[1], x[2]),
+            f_fi: 0.0,
+            f_control: self.control_force(x[0], x[1], x[3], &re),
+        }
+    }
+
+    fn input_jacobian(&self) -> SMatrix<f64, 4, 4> {
+        let m = self.params.m_alpha();
+        let [dr, drd, drdd] = self.control_input_slopes();
+        let de_dr = if self.external_reference() { -1.0 } else { 0.0 };
+        #[rustfmt::skip]
+        let j = SMatrix::<f64, 4, 4>::new(
+            0.0,    0.0,     0.0,      0.0,
+            dr / m, drd / m, drdd / m, 1.0 / m,
+            0.0,    0.0,     0.0,      0.0,
+            de_dr,  0.0,     0.0,      0.0,
+        );
+        j
+    }
+
+    fn state_nominals(&self) -> SVector<f64, 4> {
+        SVector::<f64, 4>::new(1e-3, 1e-2, nominal_z(&self.params), 1e-3)
+    }
+}
+
+impl StageModel<6> for Beta {
+    const SYSTEM: System = System::Beta;
+    const STATE_NAMES: [&'static str; 6] = ["q_t", "q_b", "v_t", "v_b", "z", "e_int"];
+    const V_INDEX: usize = 3;
+    const Z_INDEX: usize = 4;
+
+    fn outputs(&self, t: f64, x: &SVector<f64, 6>) -> Outputs {
+        let p = &self.params;
+        let re = self.reference(t);
+        Outputs {
+            r_ref: re.r,
+            e: x[0] - re.r,
+            e_dot: x[2] - re.r_dot,
+            e_b: x[1] - re.r,
+            f_friction: self.lugre().force(x[3], x[4]),
+            f_fi: p.k_fi * (x[1] - x[0]) + p.c_fi * (x[3] - x[2]),
+            f_control: self.control_force(x[0], x[2], x[5], &re),
+        }
+    }
+
+    fn input_jacobian(&self) -> SMatrix<f64, 6, 4> {
+        let m = self.params.m_t;
+        let [dr, drd, drdd] = self.control_input_slopes();
+        let de_dr = if self.external_reference() { -1.0 } else { 0.0 };
+        let mut j = SMatrix::<f64, 6, 4>::zeros();
+        j[(2, 0)] = dr / m;
+        j[(2, 1)] = drd / m;
+        j[(2, 2)] = drdd / m;
+        j[(2, 3)] = 1.0 / m;
+        j[(5, 0)] = de_dr;
+        j
+    }
+
+    fn state_nominals(&self) -> SVector<f64, 6> {
+        SVector::<f64, 6>::from([1e-3, 1e-3, 1e-2, 1e-2, nominal_z(&self.params), 1e-3])
+    }
+}

@@ -1,0 +1,15 @@
+//! The contract between a dynamical system and the integrators in [`crate::solver`].
+//!
+//! Kept apart from both so that the solver knows nothing of friction and the model nothing of
+//! integrators.
+
+use nalgebra::{SMatrix, SVector};
+
+/// An ODE `x' = f(t, x)` with a fixed-size state of dimension `N`.
+pub trait OdeSystem<const N: usize> {
+    /// Right-hand side `f(t, x)`. Must not allocate.
+    fn rhs(&self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N>;
+
+    /// Jacobian `df/dx` at `(t, x)`. Must not allocate.
+    fn jacobian(&self, t: f64, x: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+}

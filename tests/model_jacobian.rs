@@ -1,0 +1,119 @@
+//! The analytic Jacobians of both systems against central finite differences at random states
+//! with v != 0.
+
+use motion_stage::model::{Alpha, Beta, InputSignal, Inputs, Options, Params, ReferenceSource};
+use motion_stage::ode::OdeSystem;
+use nalgebra::{SMatrix, SVector};
+
+/// A small deterministic generator (xorshift64*), so the test needs no extra crate.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+        lo + (hi - lo) * u
+    }
+}
+
+fn fd_jacobian<const N: usize, S: OdeSystem<N>>(
+    s: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    scale: &SVector<f64, N>,
+) -> SMatrix<f64, N, N> {
+    let mut j = SMatrix::<f64, N, N>::zeros();
+    for k in 0..N {
+        // Fourth-order central stencil: truncation ~h^4, so a step large enough to keep
+        // rounding small (1e-3 of the component's scale) is still accurate.
+        let h = 1e-3 * scale[k];
+        let at = |d: f64| {
+            let mut y = *x;
+            y[k] += d;
+            s.rhs(t, &y)
+        };
+        let d = (at(-2.0 * h) - at(2.0 * h) + (at(h) - at(-h)) * 8.0) / (12.0 * h);
+        j.set_column(k, &d);
+    }
+    j
+}
+
+fn assert_close<const N: usize>(a: &SMatrix<f64, N, N>, f: &SMatrix<f64, N, N>, what: &str) {
+    let big = a.abs().max();
+    for r in 0..N {
+        for c in 0..N {
+            let (x, y) = (a[(r, c)], f[(r, c)]);
+            if x.abs().max(y.abs()) < 1e-9 * big {
+                continue; // a tiny entry: finite differences cannot resolve it relatively
+            }
+            let rel = (x - y).abs() / x.abs().max(y.abs());
+            assert!(
+                rel <= 1e-6,
+                "{what}: entry ({r},{c}) analytic {x} vs FD {y}, rel {rel}"
+            );
+        }
+    }
+}
+
+fn options(external: bool, controller: bool) -> Options {
+    Options {
+        reference_source: if external {
+            ReferenceSource::External
+        } else {
+            ReferenceSource::InternalRamp
+        },
+        use_internal_controller: controller,
+        use_feedforward: true,
+    }
+}
+
+#[test]
+fn alpha_jacobian_matches_finite_differences() {
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    for i in 0..200 {
+        let mut s = Alpha::new(Params::default(), options(i % 3 == 0, i % 5 != 0));
+        s.input = InputSignal::constant(Inputs {
+            r: 1e-3,
+            r_dot: 0.01,
+            r_ddot: 0.3,
+            f_ext: 2.0,
+        });
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let x = SVector::<f64, 4>::new(
+            rng.uniform(-1e-3, 1e-3),
+            sign * rng.uniform(1e-4, 0.05),
+            rng.uniform(-4e-6, 4e-6),
+            rng.uniform(-1e-5, 1e-5),
+        );
+        let scale = SVector::<f64, 4>::new(1e-3, x[1].abs(), 3e-6, 1e-5);
+        let t = rng.uniform(0.0, 2.0);
+        assert_close(&s.jacobian(t, &x), &fd_jacobian(&s, t, &x, &scale), "alpha");
+    }
+}
+
+#[test]
+fn beta_jacobian_matches_finite_differences() {
+    let mut rng = Rng(0x0fed_cba9_8765_4321);
+    for i in 0..200 {
+        let mut s = Beta::new(Params::default(), options(i % 3 == 0, i % 5 != 0));
+        s.input = InputSignal::constant(Inputs {
+            r: -2e-3,
+            r_dot: -0.01,
+            r_ddot: 0.1,
+            f_ext: -1.0,
+        });
+        let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let x = SVector::<f64, 6>::from([
+            rng.uniform(-1e-3, 1e-3),
+            rng.uniform(-1e-3, 1e-3),
+            rng.uniform(-0.05, 0.05),
+            sign * rng.uniform(1e-4, 0.05),
+            rng.uniform(-4e-6, 4e-6),
+            rng.uniform(-1e-5, 1e-5),
+        ]);
+        let scale = SVector::<f64, 6>::from([1e-3, 1e-3, 1e-2, x[3].abs(), 3e-6, 1e-5]);
+        let t = rng.uniform(0.0, 2.0);
+        assert_close(&s.jacobian(t, &x), &fd_jacobian(&s, t, &x, &scale), "beta");
+    }
+}
