@@ -5,8 +5,21 @@
 //! `k_i = 0` the integral state is left out (3x3 and 5x5), so its zero eigenvalue does not mark
 //! every PD case as marginal (NOTES.md).
 
-use nalgebra::{Complex, DMatrix, SVector};
+use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 use std::fmt;
+
+pub mod cli;
+pub mod eigen;
+pub mod maps;
+pub mod nondim;
+pub mod routh;
+
+pub use eigen::Spectrum;
+pub use maps::{
+    root_locus, stability_map, Axis, LocusPoint, MapError, ParamName, Spacing, StabilityMap,
+};
+pub use nondim::{nondimensional_jacobian, omega_n, paper_jacobian};
+pub use routh::{extreme_sigma_margin, routh_coefficients, RouthCoefficients};
 
 use crate::model::{Alpha, Beta, LuGre, Options, Params, System};
 use crate::ode::OdeSystem;
@@ -20,6 +33,8 @@ pub enum AnalysisError {
     NoEquilibriumWithoutStiffness,
     /// The parameter set is invalid.
     Params(crate::model::ParamError),
+    /// The eigenvalue problem could not be solved (non-finite Jacobian, no convergence).
+    NumericalFailure { reason: &'static str },
 }
 
 impl fmt::Display for AnalysisError {
@@ -34,6 +49,9 @@ impl fmt::Display for AnalysisError {
                 "no equilibrium with k_p = 0 and k_i = 0: nothing balances the friction force"
             ),
             AnalysisError::Params(e) => write!(f, "{e}"),
+            AnalysisError::NumericalFailure { reason } => {
+                write!(f, "linear analysis failed: {reason}")
+            }
         }
     }
 }
@@ -102,18 +120,26 @@ pub fn beta_equilibrium(p: &Params) -> Result<SVector<f64, 6>, AnalysisError> {
     ]))
 }
 
+/// The full Jacobians (integral state included) at the slipping equilibrium.
+fn alpha_full_jacobian(p: &Params) -> Result<SMatrix<f64, 4, 4>, AnalysisError> {
+    let x = alpha_equilibrium(p)?;
+    Ok(Alpha::new(*p, Options::default()).jacobian(0.0, &x))
+}
+
+fn beta_full_jacobian(p: &Params) -> Result<SMatrix<f64, 6, 6>, AnalysisError> {
+    let x = beta_equilibrium(p)?;
+    Ok(Beta::new(*p, Options::default()).jacobian(0.0, &x))
+}
+
 /// The Jacobian at the slipping equilibrium, without the integral state when `k_i = 0`.
 pub fn equilibrium_jacobian(system: System, p: &Params) -> Result<DMatrix<f64>, AnalysisError> {
-    let opts = Options::default();
     let full = match system {
         System::Alpha => {
-            let x = alpha_equilibrium(p)?;
-            let j = Alpha::new(*p, opts).jacobian(0.0, &x);
+            let j = alpha_full_jacobian(p)?;
             DMatrix::from_column_slice(4, 4, j.as_slice())
         }
         System::Beta => {
-            let x = beta_equilibrium(p)?;
-            let j = Beta::new(*p, opts).jacobian(0.0, &x);
+            let j = beta_full_jacobian(p)?;
             DMatrix::from_column_slice(6, 6, j.as_slice())
         }
     };
@@ -125,18 +151,37 @@ pub fn equilibrium_jacobian(system: System, p: &Params) -> Result<DMatrix<f64>, 
     })
 }
 
+/// Sorted eigenvalues at the slipping equilibrium on fixed-size matrices, without allocation
+/// (the per-cell path of the stability maps).
+pub fn equilibrium_spectrum(system: System, p: &Params) -> Result<Spectrum, AnalysisError> {
+    let pd = p.k_i == 0.0;
+    match system {
+        System::Alpha => {
+            let j = alpha_full_jacobian(p)?;
+            if pd {
+                eigen::spectrum(&j.fixed_view::<3, 3>(0, 0).into_owned())
+            } else {
+                eigen::spectrum(&j)
+            }
+        }
+        System::Beta => {
+            let j = beta_full_jacobian(p)?;
+            if pd {
+                eigen::spectrum(&j.fixed_view::<5, 5>(0, 0).into_owned())
+            } else {
+                eigen::spectrum(&j)
+            }
+        }
+    }
+}
+
 /// Eigenvalues, `lambda_max` and the Hurwitz verdict at the slipping equilibrium.
 pub fn linear_stability(system: System, p: &Params) -> Result<Stability, AnalysisError> {
-    let j = equilibrium_jacobian(system, p)?;
-    let mut eigenvalues: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
-    eigenvalues.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
-    let lambda_max = eigenvalues
-        .iter()
-        .map(|c| c.re)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let s = equilibrium_spectrum(system, p)?;
+    let lambda_max = s.lambda_max();
     Ok(Stability {
         system,
-        eigenvalues,
+        eigenvalues: s.as_slice().to_vec(),
         lambda_max,
         stable: lambda_max < 0.0,
     })
