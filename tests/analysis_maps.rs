@@ -200,3 +200,30 @@ fn decoupled_friction_gives_the_rigid_body_pid_criterion() {
     }
     assert!(checked > 500);
 }
+
+#[test]
+fn fast_eigenvalue_path_converges_over_the_gain_map() {
+    // The eigenvalues-only QR iteration should not need its Schur fallback on the paper's maps.
+    use motion_stage::analysis::{beta_equilibrium, eigen::hessenberg_qr};
+    use motion_stage::model::{Beta, Options};
+    use motion_stage::ode::OdeSystem;
+    let x = Axis::new("k_p", 1e2, 1e8, 60, Spacing::Log).unwrap();
+    let y = Axis::new("k_d", 0.1, 1e5, 60, Spacing::Log).unwrap();
+    for k_i in [1e6, 1e8] {
+        for k_p in x.values() {
+            for k_d in y.values() {
+                let p = Params {
+                    k_p,
+                    k_d,
+                    k_i,
+                    ..Params::default()
+                };
+                let j =
+                    Beta::new(p, Options::default()).jacobian(0.0, &beta_equilibrium(&p).unwrap());
+                let mut b = j;
+                motion_stage::analysis::eigen::balance(&mut b);
+                assert!(hessenberg_qr(&b).is_some(), "k_p={k_p} k_d={k_d} k_i={k_i}");
+            }
+        }
+    }
+}
