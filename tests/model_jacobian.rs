@@ -117,3 +117,95 @@ fn beta_jacobian_matches_finite_differences() {
         assert_close(&s.jacobian(t, &x), &fd_jacobian(&s, t, &x, &scale), "beta");
     }
 }
+
+/// Parameter sets away from the defaults: PD, stiff bristles, no micro-damping, a stiff and a
+/// soft isolator, light and heavy bodies, a narrow Stribeck region.
+fn parameter_sets() -> Vec<Params> {
+    let d = Params::default();
+    vec![
+        Params { k_i: 0.0, ..d },
+        Params {
+            sigma_0: 2.2e8,
+            sigma_1: 0.0,
+            ..d
+        },
+        Params {
+            k_fi: 4e7,
+            c_fi: 2e3,
+            ..d
+        },
+        Params {
+            k_fi: 4e2,
+            c_fi: 0.0,
+            m_t: 0.5,
+            m_b: 2.0,
+            ..d
+        },
+        Params {
+            v_s: 1e-3,
+            f_s: 9.0,
+            f_c: 2.0,
+            sigma_2: 0.0,
+            ..d
+        },
+        Params {
+            k_p: 6.5e5,
+            k_i: 8e6,
+            k_d: 20.0,
+            ..d
+        },
+    ]
+}
+
+#[test]
+fn jacobians_match_finite_differences_over_parameter_sets() {
+    let mut rng = Rng(0x5eed_1234_abcd_0001);
+    for (n, p) in parameter_sets().into_iter().enumerate() {
+        for i in 0..60 {
+            let mut opts = options(i % 3 == 0, i % 4 != 0);
+            opts.use_feedforward = i % 2 == 0;
+            let input = InputSignal::constant(Inputs {
+                r: 5e-4,
+                r_dot: 0.02,
+                r_ddot: -0.2,
+                f_ext: 0.5,
+            });
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            // Bristle deflections up to the steady one, f_S / sigma_0.
+            let zmax = 1.5 * p.f_s / p.sigma_0;
+            let t = rng.uniform(0.0, 1.0);
+
+            let mut a = Alpha::new(p, opts);
+            a.input = input;
+            let xa = SVector::<f64, 4>::new(
+                rng.uniform(-1e-3, 1e-3),
+                sign * rng.uniform(0.05 * p.v_s, 3.0 * p.v_s),
+                rng.uniform(-zmax, zmax),
+                rng.uniform(-1e-5, 1e-5),
+            );
+            let sa = SVector::<f64, 4>::new(1e-3, xa[1].abs(), zmax, 1e-5);
+            assert_close(
+                &a.jacobian(t, &xa),
+                &fd_jacobian(&a, t, &xa, &sa),
+                &format!("alpha set {n}"),
+            );
+
+            let mut b = Beta::new(p, opts);
+            b.input = input;
+            let xb = SVector::<f64, 6>::from([
+                rng.uniform(-1e-3, 1e-3),
+                rng.uniform(-1e-3, 1e-3),
+                rng.uniform(-0.05, 0.05),
+                sign * rng.uniform(0.05 * p.v_s, 3.0 * p.v_s),
+                rng.uniform(-zmax, zmax),
+                rng.uniform(-1e-5, 1e-5),
+            ]);
+            let sb = SVector::<f64, 6>::from([1e-3, 1e-3, 1e-2, xb[3].abs(), zmax, 1e-5]);
+            assert_close(
+                &b.jacobian(t, &xb),
+                &fd_jacobian(&b, t, &xb, &sb),
+                &format!("beta set {n}"),
+            );
+        }
+    }
+}
