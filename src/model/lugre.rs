@@ -105,9 +105,12 @@ impl LuGre {
     #[inline]
     pub fn eval(&self, v: f64, z: f64) -> FrictionEval {
         let e = self.stribeck(v);
-        let g = (self.f_c + (self.f_s - self.f_c) * e) / self.sigma_0;
+        // `sigma_0 g(v)`: `a_z = |v| sigma_0 / (sigma_0 g)` takes one division after the
+        // exponential instead of two chained ones (the right-hand side's critical path).
+        let sigma_0_g = self.f_c + (self.f_s - self.f_c) * e;
+        let g = sigma_0_g / self.sigma_0;
         let s = sgn(v);
-        let a_z = v.abs() / g;
+        let a_z = v.abs() * self.sigma_0 / sigma_0_g;
         let vs2 = self.v_s * self.v_s;
         let da =
             s * (g * vs2 + 2.0 * v * v * (self.f_s - self.f_c) * e / self.sigma_0) / (g * g * vs2);

@@ -266,6 +266,9 @@ impl OdeSystem<6> for Beta {
     fn rhs(&self, t: f64, x: &SVector<f64, 6>) -> SVector<f64, 6> {
         let (q_t, q_b, v_t, v_b, z, e_int) = (x[0], x[1], x[2], x[3], x[4], x[5]);
         let p = &self.params;
+        // Reciprocal masses do not depend on the state, so these divisions run off the
+        // critical path.
+        let (inv_mt, inv_mb) = (1.0 / p.m_t, 1.0 / p.m_b);
         let re = self.reference(t);
         let f_ext = self.input.at(t).f_ext;
         let fr = self.lugre().eval(v_b, z);
@@ -274,8 +277,8 @@ impl OdeSystem<6> for Beta {
         SVector::<f64, 6>::from([
             v_t,
             v_b,
-            (f_fi + u + f_ext) / p.m_t,
-            (-f_fi - fr.force) / p.m_b,
+            (f_fi + u + f_ext) * inv_mt,
+            (-f_fi - fr.force) * inv_mb,
             fr.z_dot,
             q_t - re.r,
         ])
