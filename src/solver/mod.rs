@@ -1,9 +1,19 @@
 //! Integrators for any [`OdeSystem`] with a fixed-size state. Nothing here knows of friction.
 //!
-//! PLACEHOLDER API: the public types and signatures below are the contract that the FMI layer
-//! codes against. The bodies are a provisional fixed-step RK4 until the adaptive methods land.
+//! - [`Method::Explicit`]: Dormand-Prince 5(4) with FSAL, PI step size control and its 4th-order
+//!   dense output.
+//! - [`Method::Implicit`]: RODAS4, an L-stable, stiffly accurate Rosenbrock method of order 4(3)
+//!   with the analytic Jacobian (one LU per step; Jacobian reused after a rejected step) and a
+//!   3rd-order dense output.
+//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, RODAS4 while it is (the rule is
+//!   documented on [`Integrator`]).
+//!
+//! Everything lives on the stack: no allocation per step.
 
-use nalgebra::SVector;
+mod dopri5;
+mod rodas4;
+
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -17,7 +27,7 @@ pub enum Method {
     Auto,
     /// Dormand-Prince 5(4).
     Explicit,
-    /// L-stable implicit method with the analytic Jacobian.
+    /// RODAS4: L-stable Rosenbrock method of order 4 with the analytic Jacobian.
     Implicit,
 }
 
@@ -30,7 +40,7 @@ impl Method {
         match self {
             Method::Auto => "auto",
             Method::Explicit => "dopri5",
-            Method::Implicit => "implicit",
+            Method::Implicit => "rodas4",
         }
     }
 
@@ -39,7 +49,9 @@ impl Method {
         match self {
             Method::Auto => "explicit, switching to implicit while the problem is stiff",
             Method::Explicit => "Dormand-Prince 5(4), adaptive, explicit",
-            Method::Implicit => "L-stable implicit method using the analytic Jacobian",
+            Method::Implicit => {
+                "RODAS4, L-stable Rosenbrock method of order 4 using the analytic Jacobian"
+            }
         }
     }
 }
@@ -51,6 +63,7 @@ pub struct Settings<const N: usize> {
     pub rtol: f64,
     pub atol: SVector<f64, N>,
     /// Largest internal step; `f64::INFINITY` for no limit.
+    #[serde(with = "serde_f64")]
     pub max_step: f64,
     /// Most internal steps one `integrate_to` call may take.
     pub max_steps: u64,
@@ -80,6 +93,8 @@ pub struct Stats {
     pub method_switches: u64,
     /// `integrate_to` calls answered from the dense output of an already accepted step.
     pub served_from_dense_output: u64,
+    /// Accepted steps taken by the implicit method (the rest of `steps` are explicit).
+    pub implicit_steps: u64,
 }
 
 /// Why `integrate_to` stopped. The last accepted state is kept in every case.
@@ -117,14 +132,148 @@ impl fmt::Display for SolverError {
 
 impl std::error::Error for SolverError {}
 
+/// Which of the two methods takes the next step (in [`Method::Auto`], the one chosen by the
+/// stiffness rule).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+enum Active {
+    Explicit,
+    Implicit,
+}
+
+impl Active {
+    fn method(self) -> Method {
+        match self {
+            Active::Explicit => Method::Explicit,
+            Active::Implicit => Method::Implicit,
+        }
+    }
+}
+
+/// Continuous extension of the last accepted step `[t0, t0 + h]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct Dense<const N: usize> {
+    kind: Active,
+    t0: f64,
+    h: f64,
+    c: [SVector<f64, N>; 5],
+}
+
+impl<const N: usize> Dense<N> {
+    #[inline]
+    fn eval(&self, t: f64) -> SVector<f64, N> {
+        let s = (t - self.t0) / self.h;
+        match self.kind {
+            Active::Explicit => dopri5::eval(&self.c, s),
+            Active::Implicit => rodas4::eval(&self.c, s),
+        }
+    }
+}
+
+/// Jacobian and `df/dt` at the internal point, reused by every trial step from there (after a
+/// rejection only the LU is redone). Never outlives the point, so it is not serialized.
+#[derive(Clone, Debug)]
+struct JacCache<const N: usize> {
+    valid: bool,
+    jac: SMatrix<f64, N, N>,
+    f_t: SVector<f64, N>,
+}
+
+/// A cache: equal whatever it holds, so that a restored integrator equals the original.
+impl<const N: usize> PartialEq for JacCache<N> {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+impl<const N: usize> Default for JacCache<N> {
+    fn default() -> Self {
+        Self {
+            valid: false,
+            jac: SMatrix::zeros(),
+            f_t: SVector::zeros(),
+        }
+    }
+}
+
+// Step size control of DOPRI5 (Hairer's defaults): PI controller with beta = 0.04.
+const SAFE: f64 = 0.9;
+const PI_BETA: f64 = 0.04;
+const PI_EXPO: f64 = 0.2 - PI_BETA * 0.75;
+/// Largest growth (1/FAC_MIN) and shrink (1/FAC_MAX) of DOPRI5's step per step.
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 10.0;
+// RODAS: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
+const R_FAC_MIN: f64 = 1.0 / 6.0;
+const R_FAC_MAX: f64 = 5.0;
+
+// Stiffness rule of [`Method::Auto`], see [`Integrator`].
+const STIFF_H_LAMBDA: f64 = 3.25;
+const STIFF_HITS: u32 = 15;
+const NONSTIFF_RESET: u32 = 6;
+const EXPLICIT_H_RHO: f64 = 2.0;
+const EXPLICIT_HITS: u32 = 10;
+
+/// One step attempt: its size, end, the size proposed before cutting it, the call's target.
+#[derive(Clone, Copy)]
+struct Step {
+    h: f64,
+    t_new: f64,
+    h_prop: f64,
+    t_end: f64,
+}
+
+/// Largest step size ever proposed: keeps `t + h` finite on solutions the methods integrate
+/// exactly (where the step would grow without bound).
+const H_LIMIT: f64 = 1e100;
+
 /// An integrator with its whole state (step size, method, history): serde-serializable so that a
-/// restored run continues bit-for-bit.
+/// restored run continues bit-for-bit (with `serde_json`, enable its `float_roundtrip`).
+///
+/// It keeps two points: the user's point [`Integrator::t`], [`Integrator::state`] (the last
+/// `t_end` reached) and the internal point of the last accepted step, at or after it. A call
+/// whose `t_end` lies within the last accepted step is answered from that step's dense output
+/// without stepping ([`Stats::served_from_dense_output`]); the run goes on from the internal
+/// point, so the steps taken do not depend on how often one asks. After
+/// [`Integrator::invalidate`] the next call starts from the user's point and cuts its last step
+/// to land on `t_end` exactly, since the system is likely to change there again.
+///
+/// [`Method::Auto`] rule: it starts with DOPRI5. After every accepted DOPRI5 step it estimates
+/// `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from the two last stages (both at `t + h`;
+/// Hairer's DOPRI5 test, weighted norms). When that exceeds 3.25 (the stability boundary is
+/// about 3.3, so the step is limited by stability, not accuracy) on 15 accepted steps without 6
+/// consecutive steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
+/// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
+/// when the step RODAS4 proposes satisfies `h rho < 2` on 10 consecutive accepted steps (an
+/// explicit step of that size would be stable), it switches back to DOPRI5.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator<const N: usize> {
     settings: Settings<N>,
     t: f64,
     x: SVector<f64, N>,
     stats: Stats,
+    /// Internal point: end of the last accepted step (or the start point), with `f(tn, xn)`.
+    tn: f64,
+    xn: SVector<f64, N>,
+    fxn: SVector<f64, N>,
+    f_valid: bool,
+    dense: Option<Dense<N>>,
+    /// Proposed next step size; 0 until the first call chooses one.
+    h: f64,
+    active: Active,
+    /// Set by `invalidate`: the next call restarts from `(t, x)`.
+    restart: bool,
+    // Step size controller memory.
+    err_old: f64,
+    h_old: f64,
+    first_step: bool,
+    rejected_last: bool,
+    // Stiffness rule counters and the power iteration vector.
+    stiff_hits: u32,
+    nonstiff_hits: u32,
+    explicit_hits: u32,
+    power: SVector<f64, N>,
+    #[serde(skip)]
+    jac: JacCache<N>,
 }
 
 impl<const N: usize> Integrator<N> {
@@ -134,6 +283,26 @@ impl<const N: usize> Integrator<N> {
             t: t0,
             x: x0,
             stats: Stats::default(),
+            tn: t0,
+            xn: x0,
+            fxn: SVector::zeros(),
+            f_valid: false,
+            dense: None,
+            h: 0.0,
+            active: match settings.method {
+                Method::Implicit => Active::Implicit,
+                Method::Auto | Method::Explicit => Active::Explicit,
+            },
+            restart: false,
+            err_old: 1e-4,
+            h_old: 0.0,
+            first_step: true,
+            rejected_last: false,
+            stiff_hits: 0,
+            nonstiff_hits: 0,
+            explicit_hits: 0,
+            power: power_start(),
+            jac: JacCache::default(),
         }
     }
 
@@ -155,17 +324,50 @@ impl<const N: usize> Integrator<N> {
         self.stats
     }
 
-    /// Starts over from `(t, x)` with the same settings: forgets step size and history.
+    /// The method that takes the next step: `Explicit` or `Implicit` (for `Auto`, the one the
+    /// stiffness rule chose).
+    pub fn active_method(&self) -> Method {
+        self.active.method()
+    }
+
+    /// The step size the next step will try (0 before the first call).
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Starts over from `(t, x)` with the same settings: forgets step size, history and counters.
     pub fn reset(&mut self, t: f64, x: SVector<f64, N>) {
-        self.t = t;
+        *self = Self::new(self.settings, t, x);
+    }
+
+    /// Replaces the state at the current time (keeps the step size and the counters).
+    pub fn set_state(&mut self, x: SVector<f64, N>) {
         self.x = x;
+        self.invalidate();
+    }
+
+    /// New settings from the current point on (keeps the step size and the counters).
+    pub fn set_settings(&mut self, settings: Settings<N>) {
+        if settings.method != self.settings.method {
+            self.active = match settings.method {
+                Method::Implicit => Active::Implicit,
+                Method::Explicit => Active::Explicit,
+                Method::Auto => self.active,
+            };
+        }
+        self.settings = settings;
+        self.invalidate();
     }
 
     /// The system changed at the current time (an input, a parameter): the next call restarts
     /// from the current state instead of continuing an accepted step.
-    pub fn invalidate(&mut self) {}
+    pub fn invalidate(&mut self) {
+        self.restart = true;
+    }
 
-    /// Integrates to exactly `t_end`.
+    /// Integrates to exactly `t_end` (`t()` becomes `t_end` bit for bit). On error, `t()` and
+    /// `state()` are the last accepted point (not before the previous `t()`), and a further call
+    /// continues from there.
     pub fn integrate_to<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -174,23 +376,446 @@ impl<const N: usize> Integrator<N> {
         if !t_end.is_finite() || t_end < self.t {
             return Err(SolverError::InvalidTarget { t: self.t, t_end });
         }
-        let h_max = self.settings.max_step.min(1e-5);
-        while self.t < t_end {
-            let h = (t_end - self.t).min(h_max);
-            let (t, x) = (self.t, self.x);
-            let k1 = sys.rhs(t, &x);
-            let k2 = sys.rhs(t + h / 2.0, &(x + k1 * (h / 2.0)));
-            let k3 = sys.rhs(t + h / 2.0, &(x + k2 * (h / 2.0)));
-            let k4 = sys.rhs(t + h, &(x + k3 * h));
-            let xn = x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
-            if !xn.iter().all(|v| v.is_finite()) {
-                return Err(SolverError::NonFinite { t });
-            }
-            self.x = xn;
-            self.t = if t_end - t <= h_max { t_end } else { t + h };
-            self.stats.steps += 1;
-            self.stats.rhs_evals += 4;
+        if t_end == self.t {
+            return Ok(());
         }
-        Ok(())
+        let clip = self.restart;
+        if self.restart {
+            self.restart_here();
+        }
+        if !self.f_valid {
+            let f = sys.rhs(self.tn, &self.xn);
+            self.stats.rhs_evals += 1;
+            if !finite(&f) {
+                return Err(SolverError::NonFinite { t: self.tn });
+            }
+            self.fxn = f;
+            self.f_valid = true;
+        }
+        if !(self.h > 0.0 && self.h.is_finite()) {
+            self.h = self.initial_step(sys, t_end);
+        }
+        let mut stepped = false;
+        let mut attempts: u64 = 0;
+        loop {
+            if t_end <= self.tn {
+                if let Some(d) = &self.dense {
+                    self.x = if t_end == self.tn {
+                        self.xn
+                    } else {
+                        d.eval(t_end)
+                    };
+                    self.t = t_end;
+                    if !stepped {
+                        self.stats.served_from_dense_output += 1;
+                    }
+                    return Ok(());
+                }
+            }
+            let remaining = t_end - self.tn;
+            let res = resolution(self.tn, t_end);
+            if remaining <= res {
+                // Closer than the time resolution: one Euler step of a few ulps.
+                self.x = self.xn + self.fxn * remaining;
+                self.t = t_end;
+                return Ok(());
+            }
+            attempts += 1;
+            if attempts > self.settings.max_steps {
+                return Err(self.fail(SolverError::TooManySteps {
+                    t: self.tn,
+                    max_steps: self.settings.max_steps,
+                }));
+            }
+            let h_prop = self.h.min(self.settings.max_step).min(H_LIMIT);
+            let (h, land) = if clip && remaining <= 1.01 * h_prop {
+                (remaining, true)
+            } else {
+                (h_prop, false)
+            };
+            if h < res || h.is_nan() {
+                return Err(self.fail(SolverError::StepTooSmall { t: self.tn, h }));
+            }
+            let t_new = if land { t_end } else { self.tn + h };
+            let step = Step {
+                h,
+                t_new,
+                h_prop,
+                t_end,
+            };
+            let accepted = match self.active {
+                Active::Explicit => self.step_explicit(sys, &step)?,
+                Active::Implicit => self.step_implicit(sys, &step)?,
+            };
+            stepped |= accepted;
+        }
+    }
+
+    /// Restart at the user's point: the system changed, so `f`, the Jacobian and the controller
+    /// memory are stale; the step size is kept.
+    fn restart_here(&mut self) {
+        self.restart = false;
+        self.tn = self.t;
+        self.xn = self.x;
+        self.f_valid = false;
+        self.dense = None;
+        self.jac.valid = false;
+        self.reset_controller();
+    }
+
+    fn reset_controller(&mut self) {
+        self.err_old = 1e-4;
+        self.h_old = 0.0;
+        self.first_step = true;
+        self.rejected_last = false;
+    }
+
+    /// Moves the user's point to the last accepted one and hands the error back.
+    fn fail(&mut self, e: SolverError) -> SolverError {
+        if self.tn > self.t {
+            self.t = self.tn;
+            self.x = self.xn;
+        }
+        e
+    }
+
+    /// Hairer's starting step (HINIT in DOPRI5): from `||x||`, `||f||` and a second derivative
+    /// estimate by one Euler step.
+    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> f64 {
+        let order = match self.active {
+            Active::Explicit => 5.0,
+            Active::Implicit => 4.0,
+        };
+        let (rtol, atol) = (self.settings.rtol, &self.settings.atol);
+        let sk = scale(&self.xn, &self.xn, rtol, atol);
+        let dnf = err_norm(&self.fxn, &sk);
+        let dny = err_norm(&self.xn, &sk);
+        let span = t_end - self.tn;
+        let h_max = self.settings.max_step.min(span);
+        let mut h = if dnf <= 1e-5 || dny <= 1e-5 {
+            1e-6
+        } else {
+            0.01 * dny / dnf
+        };
+        h = h.min(h_max);
+        let x1 = self.xn + self.fxn * h;
+        let f1 = sys.rhs(self.tn + h, &x1);
+        self.stats.rhs_evals += 1;
+        let der2 = err_norm(&(f1 - self.fxn), &sk) / h;
+        let der12 = der2.max(dnf);
+        let h1 = if der12 <= 1e-15 || !der12.is_finite() {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(1.0 / order)
+        };
+        let h = (100.0 * h).min(h1).min(h_max);
+        if h > 0.0 && h.is_finite() {
+            h
+        } else {
+            span.min(1e-6)
+        }
+    }
+
+    fn switch_to(&mut self, to: Active) {
+        self.active = to;
+        self.stats.method_switches += 1;
+        self.stiff_hits = 0;
+        self.nonstiff_hits = 0;
+        self.explicit_hits = 0;
+        self.reset_controller();
+    }
+
+    /// A rejected trial that produced a non-finite value: shrink hard, give up at the time
+    /// resolution.
+    fn reject_non_finite(&mut self, h: f64, t_end: f64) -> Result<bool, SolverError> {
+        self.stats.rejected_steps += 1;
+        self.rejected_last = true;
+        self.h = 0.1 * h;
+        if self.h < resolution(self.tn, t_end) {
+            return Err(self.fail(SolverError::NonFinite { t: self.tn }));
+        }
+        Ok(false)
+    }
+
+    /// One DOPRI5 attempt; `Ok(true)` if accepted.
+    fn step_explicit<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        step: &Step,
+    ) -> Result<bool, SolverError> {
+        let Step {
+            h,
+            t_new,
+            h_prop,
+            t_end,
+        } = *step;
+        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol);
+        self.stats.rhs_evals += 6;
+        let err = tr.err;
+        if !err.is_finite() {
+            return self.reject_non_finite(h, t_end);
+        }
+        let fac11 = err.powf(PI_EXPO);
+        if err <= 1.0 {
+            let fac =
+                (fac11 / self.err_old.powf(PI_BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let mut h_new = h / fac;
+            if self.rejected_last {
+                h_new = h_new.min(h);
+            }
+            self.err_old = err.max(1e-4);
+            self.rejected_last = false;
+            self.dense = Some(Dense {
+                kind: Active::Explicit,
+                t0: self.tn,
+                h,
+                c: dopri5::dense(&self.xn, &tr, h),
+            });
+            self.tn = t_new;
+            self.xn = tr.x1;
+            self.fxn = tr.k7;
+            self.stats.steps += 1;
+            self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
+            if self.settings.method == Method::Auto {
+                if tr.h_lambda > STIFF_H_LAMBDA {
+                    self.nonstiff_hits = 0;
+                    self.stiff_hits += 1;
+                    if self.stiff_hits >= STIFF_HITS {
+                        self.switch_to(Active::Implicit);
+                    }
+                } else {
+                    self.nonstiff_hits += 1;
+                    if self.nonstiff_hits >= NONSTIFF_RESET {
+                        self.stiff_hits = 0;
+                    }
+                }
+            }
+            Ok(true)
+        } else {
+            self.h = h / (1.0 / FAC_MIN).min(fac11 / SAFE);
+            self.stats.rejected_steps += 1;
+            self.rejected_last = true;
+            Ok(false)
+        }
+    }
+
+    /// One RODAS4 attempt; `Ok(true)` if accepted.
+    fn step_implicit<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        step: &Step,
+    ) -> Result<bool, SolverError> {
+        let Step {
+            h,
+            t_new,
+            h_prop,
+            t_end,
+        } = *step;
+        if !self.jac.valid {
+            self.jac.jac = sys.jacobian(self.tn, &self.xn);
+            self.stats.jacobian_evals += 1;
+            let t1 = self.tn + f64::EPSILON.sqrt() * self.tn.abs().max(h);
+            let dt = t1 - self.tn;
+            let f = sys.rhs(t1, &self.xn);
+            self.stats.rhs_evals += 1;
+            self.jac.f_t = (f - self.fxn) / dt;
+            self.jac.valid = true;
+            if !(finite_m(&self.jac.jac) && finite(&self.jac.f_t)) {
+                self.jac.valid = false;
+                return Err(self.fail(SolverError::NonFinite { t: self.tn }));
+            }
+        }
+        let lu = rodas4::factor(&self.jac.jac, h);
+        self.stats.lu_decompositions += 1;
+        let Some(lu) = lu else {
+            return self.reject_non_finite(h, t_end);
+        };
+        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let tr = rodas4::trial(
+            sys,
+            self.tn,
+            &self.xn,
+            &self.fxn,
+            &self.jac.f_t,
+            &lu,
+            h,
+            rtol,
+            &atol,
+        );
+        self.stats.rhs_evals += 5;
+        let err = tr.err;
+        if !err.is_finite() {
+            return self.reject_non_finite(h, t_end);
+        }
+        let fac = (err.powf(0.25) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        if err > 1.0 {
+            self.h = h / fac;
+            self.stats.rejected_steps += 1;
+            self.rejected_last = true;
+            return Ok(false);
+        }
+        let f1 = sys.rhs(t_new, &tr.x1);
+        self.stats.rhs_evals += 1;
+        if !finite(&f1) {
+            return self.reject_non_finite(h, t_end);
+        }
+        let mut fac = fac;
+        if !self.first_step {
+            let pred = (self.h_old / h) * (err * err / self.err_old).powf(0.25) / SAFE;
+            fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
+        }
+        let mut h_new = h / fac;
+        if self.rejected_last {
+            h_new = h_new.min(h);
+        }
+        self.first_step = false;
+        self.h_old = h;
+        self.err_old = err.max(0.01);
+        self.rejected_last = false;
+        let rho = if self.settings.method == Method::Auto {
+            self.spectral_radius()
+        } else {
+            0.0
+        };
+        self.dense = Some(Dense {
+            kind: Active::Implicit,
+            t0: self.tn,
+            h,
+            c: rodas4::dense(&self.xn, &tr),
+        });
+        self.tn = t_new;
+        self.xn = tr.x1;
+        self.fxn = f1;
+        self.jac.valid = false;
+        self.stats.steps += 1;
+        self.stats.implicit_steps += 1;
+        self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
+        if self.settings.method == Method::Auto {
+            if self.h * rho < EXPLICIT_H_RHO {
+                self.explicit_hits += 1;
+                if self.explicit_hits >= EXPLICIT_HITS {
+                    self.switch_to(Active::Explicit);
+                }
+            } else {
+                self.explicit_hits = 0;
+            }
+        }
+        Ok(true)
+    }
+
+    /// `sqrt(||J^2 v|| / ||v||)` with `v` carried over from the previous step: converges to the
+    /// spectral radius of the Jacobian as the run goes on.
+    fn spectral_radius(&mut self) -> f64 {
+        let mut v = self.power;
+        let nv = v.norm();
+        if !(nv > 0.0 && nv.is_finite()) {
+            v = power_start();
+        }
+        let nv = v.norm();
+        let w = self.jac.jac * (self.jac.jac * v);
+        let nw = w.norm();
+        if nw > 0.0 && nw.is_finite() {
+            self.power = w / nw;
+            (nw / nv).sqrt()
+        } else {
+            self.power = power_start();
+            0.0
+        }
+    }
+}
+
+/// Start of the power iteration: no structure, so that it is unlikely to be an eigenvector or
+/// in a null space (unlike a vector of ones).
+fn power_start<const N: usize>() -> SVector<f64, N> {
+    SVector::from_fn(|i, _| {
+        let a = 1.0 + 0.618_033_988_749_895 * i as f64;
+        if i % 2 == 0 {
+            a
+        } else {
+            -0.5 * a
+        }
+    })
+}
+
+/// Smallest meaningful step near `t` (a few ulps of the larger of `t` and the target).
+#[inline]
+fn resolution(t: f64, t_end: f64) -> f64 {
+    4.0 * f64::EPSILON * t.abs().max(t_end.abs())
+}
+
+#[inline]
+fn finite<const N: usize>(v: &SVector<f64, N>) -> bool {
+    v.iter().all(|a| a.is_finite())
+}
+
+#[inline]
+fn finite_m<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
+    m.iter().all(|a| a.is_finite())
+}
+
+/// Error weights `atol_i + rtol max(|x0_i|, |x1_i|)` (Hairer's `sk`).
+#[inline]
+fn scale<const N: usize>(
+    x0: &SVector<f64, N>,
+    x1: &SVector<f64, N>,
+    rtol: f64,
+    atol: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    SVector::from_fn(|i, _| {
+        let s = atol[i] + rtol * x0[i].abs().max(x1[i].abs());
+        if s > 0.0 {
+            s
+        } else {
+            f64::MIN_POSITIVE
+        }
+    })
+}
+
+/// Weighted RMS norm `sqrt(mean((e_i / sk_i)^2))`.
+#[inline]
+fn err_norm<const N: usize>(e: &SVector<f64, N>, sk: &SVector<f64, N>) -> f64 {
+    let s: f64 = e
+        .iter()
+        .zip(sk.iter())
+        .map(|(a, b)| (a / b) * (a / b))
+        .sum();
+    (s / N as f64).sqrt()
+}
+
+/// Serializes an `f64` that may be infinite (`max_step`): JSON has no infinity.
+mod serde_f64 {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else if v.is_nan() {
+            s.serialize_str("nan")
+        } else if *v > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_str("-inf")
+        }
+    }
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Repr {
+        Num(f64),
+        Text(String),
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Repr::deserialize(d)? {
+            Repr::Num(v) => Ok(v),
+            Repr::Text(s) => match s.as_str() {
+                "inf" => Ok(f64::INFINITY),
+                "-inf" => Ok(f64::NEG_INFINITY),
+                "nan" => Ok(f64::NAN),
+                _ => Err(D::Error::custom(format!("not a number: {s}"))),
+            },
+        }
     }
 }

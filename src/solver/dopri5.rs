@@ -1,0 +1,123 @@
+//! Dormand-Prince 5(4) (Hairer, Norsett, Wanner: Solving ODE I, Sect. II.5 and code DOPRI5):
+//! seven stages with the last one at the new point (FSAL), a 4th-order error estimate, the
+//! 4th-order continuous extension, and Hairer's stiffness indicator `h |lambda|`.
+
+use nalgebra::SVector;
+
+use super::{err_norm, finite, scale};
+use crate::ode::OdeSystem;
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// One trial step, kept whole so that the dense output is only built for accepted steps.
+pub(super) struct Trial<const N: usize> {
+    pub x1: SVector<f64, N>,
+    /// `f(t + h, x1)`, the first stage of the next step.
+    pub k7: SVector<f64, N>,
+    k: [SVector<f64, N>; 6],
+    /// Weighted RMS error estimate; accept when `<= 1`. Not finite if a stage was not.
+    pub err: f64,
+    /// `h |lambda|` estimate, `h ||k7 - k6|| / ||x1 - x6||`; DOPRI5's stability boundary is
+    /// about 3.3 along the negative real axis.
+    pub h_lambda: f64,
+}
+
+/// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+    rtol: f64,
+    atol: &SVector<f64, N>,
+) -> Trial<N> {
+    let k2 = sys.rhs(t + C2 * h, &(x + k1 * (h * A21)));
+    let k3 = sys.rhs(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
+    let k4 = sys.rhs(t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h));
+    let k5 = sys.rhs(
+        t + C5 * h,
+        &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+    );
+    let x6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
+    let k6 = sys.rhs(t + h, &x6);
+    let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+    let k7 = sys.rhs(t + h, &x1);
+    let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+    let sk = scale(x, &x1, rtol, atol);
+    let err = if finite(&x1) && finite(&k7) {
+        err_norm(&e, &sk)
+    } else {
+        f64::NAN
+    };
+    let den = err_norm(&(x1 - x6), &sk);
+    let h_lambda = if den > 0.0 {
+        h * err_norm(&(k7 - k6), &sk) / den
+    } else {
+        0.0
+    };
+    Trial {
+        x1,
+        k7,
+        k: [*k1, k2, k3, k4, k5, k6],
+        err,
+        h_lambda,
+    }
+}
+
+/// Coefficients of the continuous extension over an accepted step from `x` (Hairer's CONTD5):
+/// `x(t0 + s h) = c0 + s (c1 + (1-s) (c2 + s (c3 + (1-s) c4)))`.
+pub(super) fn dense<const N: usize>(
+    x: &SVector<f64, N>,
+    tr: &Trial<N>,
+    h: f64,
+) -> [SVector<f64, N>; 5] {
+    let [k1, _, k3, k4, k5, k6] = &tr.k;
+    let c1 = tr.x1 - x;
+    let c2 = k1 * h - c1;
+    let c3 = c1 - tr.k7 * h - c2;
+    let c4 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + tr.k7 * D7) * h;
+    [*x, c1, c2, c3, c4]
+}
+
+#[inline]
+pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
+    let s1 = 1.0 - s;
+    c[0] + (c[1] + (c[2] + (c[3] + c[4] * s1) * s) * s1) * s
+}

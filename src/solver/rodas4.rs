@@ -1,0 +1,196 @@
+//! RODAS4 (Hairer, Wanner: Solving ODE II, Sect. IV.7, code RODAS with METH = 1): a six-stage
+//! Rosenbrock method of order 4 with an embedded order-3 solution, L-stable and stiffly accurate,
+//! with a 3rd-order dense output. One LU of `I/(gamma h) - J` per step, no Newton iteration: the
+//! right choice for a handful of states. Written in the `U_i` variables of Hairer's code:
+//! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`.
+
+use nalgebra::{SMatrix, SVector};
+
+use super::{err_norm, finite, scale};
+use crate::ode::OdeSystem;
+
+const GAMMA: f64 = 0.25;
+const C2: f64 = 0.386;
+const C3: f64 = 0.21;
+const C4: f64 = 0.63;
+const D1: f64 = 0.25;
+const D2: f64 = -0.1043;
+const D3: f64 = 0.1035;
+const D4: f64 = -0.362_000_000_000_002_3e-1;
+const A21: f64 = 0.1544e1;
+const A31: f64 = 0.946_678_528_081_582_6;
+const A32: f64 = 0.255_701_169_898_328_4;
+const A41: f64 = 0.331_482_518_706_852_1e1;
+const A42: f64 = 0.289_612_401_597_220_1e1;
+const A43: f64 = 0.998_641_913_997_781_7;
+const A51: f64 = 0.122_122_450_922_664_1e1;
+const A52: f64 = 0.601_913_448_128_862_9e1;
+const A53: f64 = 0.125_370_833_293_208_7e2;
+const A54: f64 = -0.687_886_036_105_895;
+const C21: f64 = -0.56688e1;
+const C31: f64 = -0.243_009_335_683_387_5e1;
+const C32: f64 = -0.206_359_915_709_191_5;
+const C41: f64 = -0.107_352_905_815_137_5;
+const C42: f64 = -0.959_456_225_102_335_5e1;
+const C43: f64 = -0.204_702_861_480_961_6e2;
+const C51: f64 = 0.749_644_331_396_764_7e1;
+const C52: f64 = -0.102_468_043_146_435_2e2;
+const C53: f64 = -0.339_999_035_281_990_5e2;
+const C54: f64 = 0.117_089_089_320_616e2;
+const C61: f64 = 0.808_324_679_592_152_2e1;
+const C62: f64 = -0.798_113_298_806_489_3e1;
+const C63: f64 = -0.315_215_943_287_437_1e2;
+const C64: f64 = 0.163_193_054_312_313_6e2;
+const C65: f64 = -0.605_881_823_883_405_4e1;
+const DD21: f64 = 0.101_262_350_834_458_6e2;
+const DD22: f64 = -0.748_799_587_761_016_7e1;
+const DD23: f64 = -0.348_009_186_155_574_7e2;
+const DD24: f64 = -0.799_277_170_756_882_3e1;
+const DD25: f64 = 0.102_513_772_329_566_2e1;
+const DD31: f64 = -0.676_280_339_280_125_3;
+const DD32: f64 = 0.608_771_465_168_001_5e1;
+const DD33: f64 = 0.164_308_432_089_247_8e2;
+const DD34: f64 = 0.247_672_251_141_838_6e2;
+const DD35: f64 = -0.659_438_912_571_687_2e1;
+
+/// Pivoted LU of a small fixed-size matrix, on the stack.
+#[derive(Clone, Copy)]
+pub(super) struct Lu<const N: usize> {
+    lu: SMatrix<f64, N, N>,
+    perm: [usize; N],
+}
+
+impl<const N: usize> Lu<N> {
+    /// `None` when a pivot is zero or not finite.
+    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+        let mut perm = [0usize; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..N {
+            let mut p = k;
+            let mut best = a[(k, k)].abs();
+            for i in k + 1..N {
+                let v = a[(i, k)].abs();
+                if v > best {
+                    best = v;
+                    p = i;
+                }
+            }
+            if best == 0.0 || !best.is_finite() {
+                return None;
+            }
+            if p != k {
+                a.swap_rows(p, k);
+                perm.swap(p, k);
+            }
+            let inv = 1.0 / a[(k, k)];
+            for i in k + 1..N {
+                let l = a[(i, k)] * inv;
+                a[(i, k)] = l;
+                if l != 0.0 {
+                    for j in k + 1..N {
+                        a[(i, j)] -= l * a[(k, j)];
+                    }
+                }
+            }
+        }
+        Some(Self { lu: a, perm })
+    }
+
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut y = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            let mut s = b[self.perm[i]];
+            for j in 0..i {
+                s -= self.lu[(i, j)] * y[j];
+            }
+            y[i] = s;
+        }
+        for i in (0..N).rev() {
+            let mut s = y[i];
+            for j in i + 1..N {
+                s -= self.lu[(i, j)] * y[j];
+            }
+            y[i] = s / self.lu[(i, i)];
+        }
+        y
+    }
+}
+
+/// `I/(gamma h) - J`, factored.
+pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Lu<N>> {
+    let mut a = -jac;
+    let d = 1.0 / (GAMMA * h);
+    for i in 0..N {
+        a[(i, i)] += d;
+    }
+    Lu::new(a)
+}
+
+pub(super) struct Trial<const N: usize> {
+    pub x1: SVector<f64, N>,
+    u: [SVector<f64, N>; 5],
+    /// Weighted RMS of the difference between the order-4 and order-3 solutions.
+    pub err: f64,
+}
+
+/// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
+/// factored iteration matrix for this `h`. Five right-hand side calls.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    x: &SVector<f64, N>,
+    f0: &SVector<f64, N>,
+    f_t: &SVector<f64, N>,
+    lu: &Lu<N>,
+    h: f64,
+    rtol: f64,
+    atol: &SVector<f64, N>,
+) -> Trial<N> {
+    let hi = 1.0 / h;
+    let u1 = lu.solve(&(f0 + f_t * (h * D1)));
+    let f = sys.rhs(t + C2 * h, &(x + u1 * A21));
+    let u2 = lu.solve(&(f + f_t * (h * D2) + u1 * (C21 * hi)));
+    let f = sys.rhs(t + C3 * h, &(x + u1 * A31 + u2 * A32));
+    let u3 = lu.solve(&(f + f_t * (h * D3) + (u1 * C31 + u2 * C32) * hi));
+    let f = sys.rhs(t + C4 * h, &(x + u1 * A41 + u2 * A42 + u3 * A43));
+    let u4 = lu.solve(&(f + f_t * (h * D4) + (u1 * C41 + u2 * C42 + u3 * C43) * hi));
+    let x5 = x + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54;
+    let f = sys.rhs(t + h, &x5);
+    let u5 = lu.solve(&(f + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * hi));
+    let x6 = x5 + u5;
+    let f = sys.rhs(t + h, &x6);
+    let e = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
+    let x1 = x6 + e;
+    let err = if finite(&x1) {
+        err_norm(&e, &scale(x, &x1, rtol, atol))
+    } else {
+        f64::NAN
+    };
+    Trial {
+        x1,
+        u: [u1, u2, u3, u4, u5],
+        err,
+    }
+}
+
+/// Dense output over an accepted step:
+/// `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`; `c4` is unused.
+pub(super) fn dense<const N: usize>(x: &SVector<f64, N>, tr: &Trial<N>) -> [SVector<f64, N>; 5] {
+    let [u1, u2, u3, u4, u5] = &tr.u;
+    [
+        *x,
+        tr.x1,
+        u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25,
+        u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35,
+        SVector::zeros(),
+    ]
+}
+
+#[inline]
+pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
+    let s1 = 1.0 - s;
+    c[0] * s1 + (c[1] + (c[2] + c[3] * s) * s1) * s
+}
