@@ -1,6 +1,15 @@
 //! Dormand-Prince 5(4) (Hairer, Norsett, Wanner: Solving ODE I, Sect. II.5 and code DOPRI5):
 //! seven stages with the last one at the new point (FSAL), a 4th-order error estimate, the
 //! 4th-order continuous extension, and Hairer's stiffness indicator `h |lambda|`.
+//!
+//! The error estimate of the pair assumes a smooth right-hand side. Across a kink (LuGre's `|v|`
+//! at a velocity reversal) it can be 50 times too small, and the step is accepted with an error far
+//! above the tolerance. So each trial also measures the defect of the continuous extension at
+//! mid-step, `h (u'(t + h/2) - f(t + h/2, u(t + h/2)))`, one more right-hand side call. On smooth
+//! solutions it is of the same order `h^5` as the pair's estimate and about as large; at a kink it
+//! is much larger. The step is judged by the larger of the two (the defect divided by
+//! [`DEFECT_WEIGHT`]). This also certifies the accuracy of the values served from the dense
+//! output.
 
 use nalgebra::SVector;
 
@@ -44,20 +53,33 @@ const D5: f64 = 701980252875.0 / 199316789632.0;
 const D6: f64 = -1453857185.0 / 822651844.0;
 const D7: f64 = 69997945.0 / 29380423.0;
 
-/// One trial step, kept whole so that the dense output is only built for accepted steps.
+/// The defect of the dense output counts as an error estimate divided by this weight.
+pub(super) const DEFECT_WEIGHT: f64 = 2.0;
+
+/// The local error per step is held to this fraction of the user's tolerance: on long, lightly
+/// damped oscillations (System beta at the defaults) the global error grows to some 20 to 30
+/// local errors, and the tolerance is meant for the global error.
+pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 5.0;
+
+/// Right-hand side calls per trial step.
+pub(super) const RHS_PER_STEP: u64 = 7;
+
+/// One trial step with the continuous extension over it.
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
     /// `f(t + h, x1)`, the first stage of the next step.
     pub k7: SVector<f64, N>,
-    k: [SVector<f64, N>; 6],
-    /// Weighted RMS error estimate; accept when `<= 1`. Not finite if a stage was not.
+    /// Dense output coefficients, see [`eval`].
+    pub dense: [SVector<f64, N>; 5],
+    /// Weighted RMS error estimate, the larger of the pair's and the weighted defect; accept
+    /// when `<= 1`. Not finite if a stage was not.
     pub err: f64,
     /// `h |lambda|` estimate, `h ||k7 - k6|| / ||x1 - x6||`; DOPRI5's stability boundary is
     /// about 3.3 along the negative real axis.
     pub h_lambda: f64,
 }
 
-/// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls.
+/// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Seven right-hand side calls.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -81,8 +103,19 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let k7 = sys.rhs(t + h, &x1);
     let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
     let sk = scale(x, &x1, rtol, atol);
-    let err = if finite(&x1) && finite(&k7) {
-        err_norm(&e, &sk)
+    // Continuous extension (Hairer's CONTD5).
+    let c1 = x1 - x;
+    let c2 = k1 * h - c1;
+    let c3 = c1 - k7 * h - c2;
+    let c4 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
+    let dense = [*x, c1, c2, c3, c4];
+    // At s = 1/2: u = c0 + (c1 + p/2)/2 with p = c2 + (c3 + c4/2)/2, and h u' = c1 + c3/4.
+    let p = c2 + (c3 + c4 * 0.5) * 0.5;
+    let u_mid = x + (c1 + p * 0.5) * 0.5;
+    let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
+    let defect = f_mid * h - (c1 + c3 * 0.25);
+    let err = if finite(&x1) && finite(&k7) && finite(&f_mid) {
+        err_norm(&e, &sk).max(err_norm(&defect, &sk) / DEFECT_WEIGHT)
     } else {
         f64::NAN
     };
@@ -95,27 +128,14 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     Trial {
         x1,
         k7,
-        k: [*k1, k2, k3, k4, k5, k6],
+        dense,
         err,
         h_lambda,
     }
 }
 
-/// Coefficients of the continuous extension over an accepted step from `x` (Hairer's CONTD5):
+/// The continuous extension over a step from `t0`:
 /// `x(t0 + s h) = c0 + s (c1 + (1-s) (c2 + s (c3 + (1-s) c4)))`.
-pub(super) fn dense<const N: usize>(
-    x: &SVector<f64, N>,
-    tr: &Trial<N>,
-    h: f64,
-) -> [SVector<f64, N>; 5] {
-    let [k1, _, k3, k4, k5, k6] = &tr.k;
-    let c1 = tr.x1 - x;
-    let c2 = k1 * h - c1;
-    let c3 = c1 - tr.k7 * h - c2;
-    let c4 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + tr.k7 * D7) * h;
-    [*x, c1, c2, c3, c4]
-}
-
 #[inline]
 pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
     let s1 = 1.0 - s;

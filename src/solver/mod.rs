@@ -1,7 +1,7 @@
 //! Integrators for any [`OdeSystem`] with a fixed-size state. Nothing here knows of friction.
 //!
 //! - [`Method::Explicit`]: Dormand-Prince 5(4) with FSAL, PI step size control and its 4th-order
-//!   dense output.
+//!   dense output, whose mid-step defect also checks each step (robust at kinks of `f`).
 //! - [`Method::Implicit`]: RODAS4, an L-stable, stiffly accurate Rosenbrock method of order 4(3)
 //!   with the analytic Jacobian (one LU per step; Jacobian reused after a rejected step) and a
 //!   3rd-order dense output.
@@ -57,6 +57,11 @@ impl Method {
 }
 
 /// Integrator settings. `atol` is per component (from the state nominals times `rtol`, usually).
+///
+/// `rtol` and `atol` are targets for the global error, not the local error per step: each method
+/// keeps its local error estimate below a fraction of them (see `LOCAL_TOL_FRACTION` in the
+/// method modules), chosen so that the paper's runs, lightly damped oscillations over hundreds of
+/// periods among them, stay within 10 `rtol` of their signal ranges.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings<const N: usize> {
     pub method: Method,
@@ -549,9 +554,10 @@ impl<const N: usize> Integrator<N> {
             h_prop,
             t_end,
         } = *step;
-        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
+        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
         let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol);
-        self.stats.rhs_evals += 6;
+        self.stats.rhs_evals += dopri5::RHS_PER_STEP;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
@@ -570,7 +576,7 @@ impl<const N: usize> Integrator<N> {
                 kind: Active::Explicit,
                 t0: self.tn,
                 h,
-                c: dopri5::dense(&self.xn, &tr, h),
+                c: tr.dense,
             });
             self.tn = t_new;
             self.xn = tr.x1;
@@ -631,7 +637,8 @@ impl<const N: usize> Integrator<N> {
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
         };
-        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let k = 1.0 / rodas4::LOCAL_TOL_FRACTION;
+        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
         let tr = rodas4::trial(
             sys,
             self.tn,
@@ -643,7 +650,7 @@ impl<const N: usize> Integrator<N> {
             rtol,
             &atol,
         );
-        self.stats.rhs_evals += 5;
+        self.stats.rhs_evals += rodas4::RHS_PER_STEP;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
@@ -682,7 +689,7 @@ impl<const N: usize> Integrator<N> {
             kind: Active::Implicit,
             t0: self.tn,
             h,
-            c: rodas4::dense(&self.xn, &tr),
+            c: tr.dense,
         });
         self.tn = t_new;
         self.xn = tr.x1;

@@ -3,6 +3,13 @@
 //! with a 3rd-order dense output. One LU of `I/(gamma h) - J` per step, no Newton iteration: the
 //! right choice for a handful of states. Written in the `U_i` variables of Hairer's code:
 //! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`.
+//!
+//! The embedded estimate controls the end point only; between the end points the dense output
+//! can be off by far more than the tolerance on long steps. So each trial also measures the
+//! mid-step defect of the dense output, `h (u' - f(t + h/2, u))`, filtered by
+//! `(I - gamma h J)^-1` (Shampine's filter: on stiff components the raw defect is the
+//! interpolation error times `h lambda`; filtered it is about the error itself), and the step is
+//! judged by the larger of the two estimates.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -128,15 +135,28 @@ pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option
     Lu::new(a)
 }
 
+/// The filtered defect counts as an error estimate divided by this weight.
+pub(super) const DEFECT_WEIGHT: f64 = 2.0;
+
+/// The local error per step is held to this fraction of the user's tolerance: on long, lightly
+/// damped oscillations (System beta at the defaults) the global error grows to some 20 to 30
+/// local errors, and the tolerance is meant for the global error.
+pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 5.0;
+
+/// Right-hand side calls per trial step.
+pub(super) const RHS_PER_STEP: u64 = 6;
+
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
-    u: [SVector<f64, N>; 5],
-    /// Weighted RMS of the difference between the order-4 and order-3 solutions.
+    /// Dense output coefficients, see [`eval`].
+    pub dense: [SVector<f64, N>; 5],
+    /// Weighted RMS of the difference between the order-4 and order-3 solutions, or of the
+    /// weighted filtered defect if larger.
     pub err: f64,
 }
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
-/// factored iteration matrix for this `h`. Five right-hand side calls.
+/// factored iteration matrix for this `h`. Six right-hand side calls.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -164,31 +184,28 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let f = sys.rhs(t + h, &x6);
     let e = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
     let x1 = x6 + e;
-    let err = if finite(&x1) {
-        err_norm(&e, &scale(x, &x1, rtol, atol))
+    let c2 = u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25;
+    let c3 = u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35;
+    // At s = 1/2: u = (c0 + c1 + (c2 + c3/2)/2) / 2 and h u' = c1 - c0 + c3/4.
+    let u_mid = (x + x1 + (c2 + c3 * 0.5) * 0.5) * 0.5;
+    let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
+    let defect = f_mid * h - (x1 - x + c3 * 0.25);
+    let filtered = lu.solve(&defect) * (hi / GAMMA);
+    let err = if finite(&x1) && finite(&filtered) {
+        let sk = scale(x, &x1, rtol, atol);
+        err_norm(&e, &sk).max(err_norm(&filtered, &sk) / DEFECT_WEIGHT)
     } else {
         f64::NAN
     };
     Trial {
         x1,
-        u: [u1, u2, u3, u4, u5],
+        dense: [*x, x1, c2, c3, SVector::zeros()],
         err,
     }
 }
 
-/// Dense output over an accepted step:
-/// `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`; `c4` is unused.
-pub(super) fn dense<const N: usize>(x: &SVector<f64, N>, tr: &Trial<N>) -> [SVector<f64, N>; 5] {
-    let [u1, u2, u3, u4, u5] = &tr.u;
-    [
-        *x,
-        tr.x1,
-        u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25,
-        u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35,
-        SVector::zeros(),
-    ]
-}
-
+/// Dense output over a step from `t0`: `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`;
+/// `c4` is unused.
 #[inline]
 pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
     let s1 = 1.0 - s;

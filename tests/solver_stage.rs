@@ -1,0 +1,223 @@
+//! The integrators on the paper's closed loops: default runs and the limit cycle of Systems alpha
+//! and beta against a tight run of the other method and against SciPy (tests/data, made by
+//! make_reference.py from the paper's equations), and the stiff bristle case.
+
+use motion_stage::model::params::Params;
+use motion_stage::model::stage::{Alpha, Beta, Stage, StageModel};
+use motion_stage::solver::{Integrator, Method, Settings, Stats};
+use nalgebra::SVector;
+
+const T_END: f64 = 2.0;
+const SAMPLES: usize = 2000;
+
+fn limit_cycle() -> Params {
+    Params {
+        k_p: 6.5e5,
+        k_i: 1e6,
+        k_d: 20.0,
+        ..Params::default()
+    }
+}
+
+fn stiff() -> Params {
+    Params {
+        sigma_0: 2.2e8,
+        sigma_1: 2370.0,
+        ..Params::default()
+    }
+}
+
+fn stage<const N: usize>(p: Params) -> Stage<N> {
+    Stage::new(p, Default::default())
+}
+
+/// States at `t = i * 1 ms`, `i = 0..=SAMPLES`, from rest at the origin, one call per sample.
+fn run<const N: usize>(
+    sys: &Stage<N>,
+    method: Method,
+    rtol: f64,
+    invalidate_every: usize,
+) -> (Vec<SVector<f64, N>>, Stats)
+where
+    Stage<N>: StageModel<N>,
+{
+    let s = Settings::with_nominals(method, rtol, &sys.state_nominals());
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut out = vec![ig.state()];
+    for i in 1..=SAMPLES {
+        ig.integrate_to(sys, T_END * i as f64 / SAMPLES as f64)
+            .unwrap();
+        out.push(ig.state());
+        if invalidate_every > 0 && i % invalidate_every == 0 {
+            ig.invalidate();
+        }
+    }
+    (out, ig.stats())
+}
+
+/// The SciPy reference: rows `t, x_0 .. x_{N-1}` every 1 ms.
+fn scipy<const N: usize>(name: &str) -> Vec<SVector<f64, N>> {
+    let path = format!("{}/tests/data/scipy_{name}.csv", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(path).unwrap();
+    let rows: Vec<SVector<f64, N>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with('t'))
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|s| s.parse().unwrap()).collect();
+            assert_eq!(v.len(), N + 1);
+            SVector::from_fn(|i, _| v[i + 1])
+        })
+        .collect();
+    assert_eq!(rows.len(), SAMPLES + 1);
+    rows
+}
+
+/// Largest deviation over all samples and components, each component relative to the range of
+/// its reference signal.
+fn deviation<const N: usize>(a: &[SVector<f64, N>], reference: &[SVector<f64, N>]) -> f64 {
+    let mut worst: f64 = 0.0;
+    for i in 0..N {
+        let lo = reference.iter().map(|x| x[i]).fold(f64::INFINITY, f64::min);
+        let hi = reference
+            .iter()
+            .map(|x| x[i])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let range = hi - lo;
+        assert!(range > 0.0);
+        for (x, r) in a.iter().zip(reference) {
+            worst = worst.max((x[i] - r[i]).abs() / range);
+        }
+    }
+    worst
+}
+
+fn check_case<const N: usize>(name: &str, p: Params, factor: f64)
+where
+    Stage<N>: StageModel<N>,
+{
+    let sys = stage::<N>(p);
+    let sp = scipy::<N>(name);
+    let (ref_explicit, _) = run(&sys, Method::Explicit, 1e-11, 0);
+    let (ref_implicit, _) = run(&sys, Method::Implicit, 1e-11, 0);
+    // The two tight references and SciPy agree far below the smallest bound tested.
+    let ref_bound = factor * 1e-8 / 5.0;
+    let d = deviation(&ref_explicit, &sp);
+    assert!(d < ref_bound, "{name}: dopri5 1e-11 vs scipy {d:e}");
+    let d = deviation(&ref_implicit, &sp);
+    assert!(d < ref_bound, "{name}: rodas4 1e-11 vs scipy {d:e}");
+    let mut failures = Vec::new();
+    for rtol in [1e-6, 1e-8] {
+        let bound = factor * rtol;
+        for method in [Method::Auto, Method::Explicit, Method::Implicit] {
+            let (xs, st) = run(&sys, method, rtol, 0);
+            let others: &[(&str, &[SVector<f64, N>])] = match method {
+                Method::Explicit => &[("rodas4 1e-11", &ref_implicit)],
+                Method::Implicit => &[("dopri5 1e-11", &ref_explicit)],
+                Method::Auto => &[
+                    ("dopri5 1e-11", &ref_explicit),
+                    ("rodas4 1e-11", &ref_implicit),
+                ],
+            };
+            for (what, r) in others.iter().chain([("scipy", &sp[..])].iter()) {
+                let d = deviation(&xs, r);
+                eprintln!(
+                    "{name} {method:?} rtol {rtol:e} vs {what}: {:.2} x rtol",
+                    d / rtol
+                );
+                if d >= bound {
+                    failures.push(format!(
+                        "{method:?} rtol {rtol:e} vs {what}: {:.2} x rtol",
+                        d / rtol
+                    ));
+                }
+            }
+            eprintln!("  {st:?}");
+        }
+        // A run restarted every 10 ms from a served point (as after input changes).
+        let (xs, _) = run(&sys, Method::Auto, rtol, 10);
+        let d = deviation(&xs, &sp);
+        eprintln!(
+            "{name} Auto invalidated every 10 ms, rtol {rtol:e} vs scipy: {:.2} x rtol",
+            d / rtol
+        );
+        if d >= bound {
+            failures.push(format!(
+                "Auto invalidated rtol {rtol:e}: {:.2} x rtol",
+                d / rtol
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{name}: {failures:#?}");
+}
+
+#[test]
+fn alpha_default() {
+    check_case::<4>("alpha_default", Params::default(), 10.0);
+}
+
+#[test]
+fn beta_default() {
+    check_case::<6>("beta_default", Params::default(), 10.0);
+}
+
+#[test]
+fn alpha_limit_cycle() {
+    check_case::<4>("alpha_limit_cycle", limit_cycle(), 100.0);
+}
+
+#[test]
+fn beta_limit_cycle() {
+    check_case::<6>("beta_limit_cycle", limit_cycle(), 100.0);
+}
+
+fn run_stiff(method: Method) -> (SVector<f64, 6>, Stats) {
+    let sys: Beta = stage(stiff());
+    let s = Settings::with_nominals(method, 1e-6, &sys.state_nominals());
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    ig.integrate_to(&sys, 0.5).unwrap();
+    (ig.state(), ig.stats())
+}
+
+#[test]
+fn stiff_bristles() {
+    let sys: Beta = stage(stiff());
+    let nominal = sys.state_nominals();
+    let (x_auto, st_auto) = run_stiff(Method::Auto);
+    let (x_impl, st_impl) = run_stiff(Method::Implicit);
+    let (x_expl, st_expl) = run_stiff(Method::Explicit);
+    eprintln!("auto {st_auto:?}\nimplicit {st_impl:?}\nexplicit {st_expl:?}");
+    assert!(st_auto.steps <= 3000, "{st_auto:?}");
+    assert!(st_impl.steps <= 3000, "{st_impl:?}");
+    assert!(st_expl.steps >= 20_000, "{st_expl:?}");
+    assert!(st_auto.method_switches >= 1 && st_auto.implicit_steps > st_auto.steps / 2);
+    // All three agree within a few tolerances of the nominal magnitudes.
+    for (a, b) in [(&x_auto, &x_impl), (&x_auto, &x_expl)] {
+        let d = (a - b).component_div(&nominal).amax();
+        assert!(d < 1e-4, "{d:e}: {a} vs {b}");
+    }
+}
+
+/// The same stiff case for System alpha and at the defaults: auto spends most steps implicit
+/// once the stage slips steadily.
+#[test]
+fn auto_goes_implicit_in_steady_slip() {
+    let sys: Alpha = stage(Params::default());
+    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    ig.integrate_to(&sys, 10.0).unwrap();
+    let st = ig.stats();
+    eprintln!("alpha 10 s auto: {st:?}");
+    assert_eq!(ig.active_method(), Method::Implicit);
+    let mut one = Integrator::new(s, 0.0, SVector::zeros());
+    for i in 1..=10_000u32 {
+        one.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
+    }
+    let st1 = one.stats();
+    eprintln!("alpha 10 s auto at 1 kHz: {st1:?}");
+    assert!(st1.served_from_dense_output > 9_000);
+    assert!(st1.rhs_evals <= st.rhs_evals + 100, "{st1:?} vs {st:?}");
+    let d = (ig.state() - one.state())
+        .component_div(&sys.state_nominals())
+        .amax();
+    assert!(d < 1e-5, "{d:e}");
+}
