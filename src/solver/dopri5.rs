@@ -13,7 +13,7 @@
 
 use nalgebra::SVector;
 
-use super::{err_norm, finite, scale};
+use super::{err_norm, finite, weights, wms};
 use crate::ode::OdeSystem;
 
 const C2: f64 = 1.0 / 5.0;
@@ -74,8 +74,8 @@ pub(super) struct Trial<const N: usize> {
     /// Weighted RMS error estimate, the larger of the pair's and the weighted defect; accept
     /// when `<= 1`. Not finite if a stage was not.
     pub err: f64,
-    /// `h |lambda|` estimate, `h ||k7 - k6|| / ||x1 - x6||`; DOPRI5's stability boundary is
-    /// about 3.3 along the negative real axis.
+    /// `h |lambda|` estimate, `h ||k7 - k6|| / ||x1 - x6||` (0 unless asked for); DOPRI5's
+    /// stability boundary is about 3.3 along the negative real axis.
     pub h_lambda: f64,
 }
 
@@ -89,6 +89,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     h: f64,
     rtol: f64,
     atol: &SVector<f64, N>,
+    stiffness: bool,
 ) -> Trial<N> {
     let k2 = sys.rhs(t + C2 * h, &(x + k1 * (h * A21)));
     let k3 = sys.rhs(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
@@ -102,7 +103,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
     let k7 = sys.rhs(t + h, &x1);
     let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
-    let sk = scale(x, &x1, rtol, atol);
+    let w = weights(x, &x1, rtol, atol);
     // Continuous extension (Hairer's CONTD5).
     let c1 = x1 - x;
     let c2 = k1 * h - c1;
@@ -115,13 +116,13 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
     let defect = f_mid * h - (c1 + c3 * 0.25);
     let err = if finite(&x1) && finite(&k7) && finite(&f_mid) {
-        err_norm(&e, &sk).max(err_norm(&defect, &sk) / DEFECT_WEIGHT)
+        err_norm(&e, &w).max(err_norm(&defect, &w) / DEFECT_WEIGHT)
     } else {
         f64::NAN
     };
-    let den = err_norm(&(x1 - x6), &sk);
+    let den = if stiffness { wms(&(x1 - x6), &w) } else { 0.0 };
     let h_lambda = if den > 0.0 {
-        h * err_norm(&(k7 - k6), &sk) / den
+        h * (wms(&(k7 - k6), &w) / den).sqrt()
     } else {
         0.0
     };

@@ -22,7 +22,8 @@ use crate::ode::OdeSystem;
 /// Which integration method `integrate_to` uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Method {
-    /// Starts explicit, switches to the implicit method when stiffness is detected and back.
+    /// Starts explicit, switches to the implicit method when stiffness is detected and back
+    /// (the rule is documented on [`Integrator`]).
     #[default]
     Auto,
     /// Dormand-Prince 5(4).
@@ -378,7 +379,7 @@ impl<const N: usize> Integrator<N> {
         sys: &S,
         t_end: f64,
     ) -> Result<(), SolverError> {
-        if !t_end.is_finite() || t_end < self.t {
+        if !t_end.is_finite() || !self.t.is_finite() || t_end < self.t {
             return Err(SolverError::InvalidTarget { t: self.t, t_end });
         }
         if t_end == self.t {
@@ -492,7 +493,7 @@ impl<const N: usize> Integrator<N> {
             Active::Implicit => 4.0,
         };
         let (rtol, atol) = (self.settings.rtol, &self.settings.atol);
-        let sk = scale(&self.xn, &self.xn, rtol, atol);
+        let sk = weights(&self.xn, &self.xn, rtol, atol);
         let dnf = err_norm(&self.fxn, &sk);
         let dny = err_norm(&self.xn, &sk);
         let span = t_end - self.tn;
@@ -556,16 +557,17 @@ impl<const N: usize> Integrator<N> {
         } = *step;
         let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
         let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol);
+        let auto = self.settings.method == Method::Auto;
+        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, auto);
         self.stats.rhs_evals += dopri5::RHS_PER_STEP;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac11 = err.powf(PI_EXPO);
+        let ln_err = err.ln();
         if err <= 1.0 {
-            let fac =
-                (fac11 / self.err_old.powf(PI_BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let fac = ((PI_EXPO * ln_err - PI_BETA * self.err_old.ln()).exp() / SAFE)
+                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
             let mut h_new = h / fac;
             if self.rejected_last {
                 h_new = h_new.min(h);
@@ -599,7 +601,7 @@ impl<const N: usize> Integrator<N> {
             }
             Ok(true)
         } else {
-            self.h = h / (1.0 / FAC_MIN).min(fac11 / SAFE);
+            self.h = h / (1.0 / FAC_MIN).min((PI_EXPO * ln_err).exp() / SAFE);
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             Ok(false)
@@ -655,7 +657,7 @@ impl<const N: usize> Integrator<N> {
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac = (err.powf(0.25) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        let fac = (err.sqrt().sqrt() / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
             self.h = h / fac;
             self.stats.rejected_steps += 1;
@@ -669,7 +671,7 @@ impl<const N: usize> Integrator<N> {
         }
         let mut fac = fac;
         if !self.first_step {
-            let pred = (self.h_old / h) * (err * err / self.err_old).powf(0.25) / SAFE;
+            let pred = (self.h_old / h) * (err * err / self.err_old).sqrt().sqrt() / SAFE;
             fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
         }
         let mut h_new = h / fac;
@@ -761,9 +763,9 @@ fn finite_m<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
     m.iter().all(|a| a.is_finite())
 }
 
-/// Error weights `atol_i + rtol max(|x0_i|, |x1_i|)` (Hairer's `sk`).
+/// Inverse error weights `1 / (atol_i + rtol max(|x0_i|, |x1_i|))` (Hairer's `1 / sk`).
 #[inline]
-fn scale<const N: usize>(
+fn weights<const N: usize>(
     x0: &SVector<f64, N>,
     x1: &SVector<f64, N>,
     rtol: f64,
@@ -772,22 +774,24 @@ fn scale<const N: usize>(
     SVector::from_fn(|i, _| {
         let s = atol[i] + rtol * x0[i].abs().max(x1[i].abs());
         if s > 0.0 {
-            s
+            1.0 / s
         } else {
-            f64::MIN_POSITIVE
+            1.0 / f64::MIN_POSITIVE
         }
     })
 }
 
-/// Weighted RMS norm `sqrt(mean((e_i / sk_i)^2))`.
+/// Weighted mean square `mean((e_i w_i)^2)`.
 #[inline]
-fn err_norm<const N: usize>(e: &SVector<f64, N>, sk: &SVector<f64, N>) -> f64 {
-    let s: f64 = e
-        .iter()
-        .zip(sk.iter())
-        .map(|(a, b)| (a / b) * (a / b))
-        .sum();
-    (s / N as f64).sqrt()
+fn wms<const N: usize>(e: &SVector<f64, N>, w: &SVector<f64, N>) -> f64 {
+    let s: f64 = e.iter().zip(w.iter()).map(|(a, b)| (a * b) * (a * b)).sum();
+    s / N as f64
+}
+
+/// Weighted RMS norm `sqrt(mean((e_i w_i)^2))`.
+#[inline]
+fn err_norm<const N: usize>(e: &SVector<f64, N>, w: &SVector<f64, N>) -> f64 {
+    wms(e, w).sqrt()
 }
 
 /// Serializes an `f64` that may be infinite (`max_step`): JSON has no infinity.

@@ -13,7 +13,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{err_norm, finite, scale};
+use super::{err_norm, finite, weights};
 use crate::ode::OdeSystem;
 
 const GAMMA: f64 = 0.25;
@@ -192,8 +192,8 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let defect = f_mid * h - (x1 - x + c3 * 0.25);
     let filtered = lu.solve(&defect) * (hi / GAMMA);
     let err = if finite(&x1) && finite(&filtered) {
-        let sk = scale(x, &x1, rtol, atol);
-        err_norm(&e, &sk).max(err_norm(&filtered, &sk) / DEFECT_WEIGHT)
+        let w = weights(x, &x1, rtol, atol);
+        err_norm(&e, &w).max(err_norm(&filtered, &w) / DEFECT_WEIGHT)
     } else {
         f64::NAN
     };
