@@ -221,3 +221,53 @@ fn auto_goes_implicit_in_steady_slip() {
         .amax();
     assert!(d < 1e-5, "{d:e}");
 }
+
+/// Inputs as FMI's first-order input interpolation would set them: at every 1 ms point the
+/// reference becomes a new polynomial in t (`r = r_k + v_r (t - t_k)`) and the integrator is
+/// invalidated. The run must match the internal ramp, which is the same reference in closed form.
+#[test]
+fn external_polynomial_inputs_match_the_internal_ramp() {
+    use motion_stage::model::params::{Options, ReferenceSource};
+    use motion_stage::model::stage::{InputSignal, Inputs};
+    let p = Params::default();
+    let internal: Beta = stage(p);
+    let mut external: Beta = Stage::new(
+        p,
+        Options {
+            reference_source: ReferenceSource::External,
+            ..Options::default()
+        },
+    );
+    let rtol = 1e-8;
+    let s = Settings::with_nominals(Method::Auto, rtol, &internal.state_nominals());
+    let mut a = Integrator::new(s, 0.0, SVector::zeros());
+    let mut b = Integrator::new(s, 0.0, SVector::zeros());
+    let mut worst: f64 = 0.0;
+    for i in 1..=500u32 {
+        let (t0, t1) = (f64::from(i - 1) * 1e-3, f64::from(i) * 1e-3);
+        external.input = InputSignal {
+            t0,
+            value: Inputs {
+                r: p.v_r * t0,
+                r_dot: p.v_r,
+                r_ddot: 0.0,
+                f_ext: 0.0,
+            },
+            slope: Inputs {
+                r: p.v_r,
+                ..Inputs::default()
+            },
+        };
+        b.invalidate();
+        a.integrate_to(&internal, t1).unwrap();
+        b.integrate_to(&external, t1).unwrap();
+        let d = (a.state() - b.state())
+            .component_div(&internal.state_nominals())
+            .amax();
+        worst = worst.max(d);
+    }
+    assert!(worst < 20.0 * rtol, "{worst:e}");
+    // The invalidated run stepped to every point.
+    assert_eq!(b.stats().served_from_dense_output, 0);
+    assert!(b.stats().steps >= 500);
+}

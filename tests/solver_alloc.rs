@@ -1,0 +1,73 @@
+//! The integrators do not allocate: a counting global allocator sees no allocation during
+//! `integrate_to`, for every method, on System beta (stiff and not).
+
+use motion_stage::model::params::Params;
+use motion_stage::model::stage::{Beta, Stage, StageModel};
+use motion_stage::solver::{Integrator, Method, Settings};
+use nalgebra::SVector;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// Counts only on the thread under test (the test harness allocates on others).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn integrate_to_does_not_allocate() {
+    // The counter does see an allocation on this thread.
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    std::hint::black_box(vec![0u8; 16]);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 1);
+
+    let stiff = Params {
+        sigma_0: 2.2e8,
+        sigma_1: 2370.0,
+        ..Params::default()
+    };
+    for p in [Params::default(), stiff] {
+        let sys: Beta = Stage::new(p, Default::default());
+        for method in Method::ALL {
+            let s = Settings::with_nominals(method, 1e-6, &sys.state_nominals());
+            let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            COUNTING.with(|c| c.set(true));
+            for i in 1..=200u32 {
+                if i % 50 == 0 {
+                    ig.invalidate();
+                }
+                ig.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
+            }
+            COUNTING.with(|c| c.set(false));
+            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            assert!(ig.stats().steps > 100);
+            assert_eq!(
+                after - before,
+                0,
+                "{method:?}: {} allocations",
+                after - before
+            );
+        }
+    }
+}
