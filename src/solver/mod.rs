@@ -3,12 +3,13 @@
 //! - [`Method::Explicit`]: Dormand-Prince 5(4) with FSAL, PI step size control and its 4th-order
 //!   dense output, whose mid-step defect also checks each step (robust at kinks of `f`).
 //! - [`Method::Implicit`]: RODAS4, an L-stable, stiffly accurate Rosenbrock method of order 4(3)
-//!   with the analytic Jacobian (one LU per step; Jacobian reused after a rejected step) and a
-//!   3rd-order dense output.
+//!   with the analytic Jacobian (one LU per step; Jacobian and `df/dt` reused after a rejected
+//!   step) and a 3rd-order dense output, checked by its filtered mid-step defect.
 //! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, RODAS4 while it is (the rule is
 //!   documented on [`Integrator`]).
 //!
-//! Everything lives on the stack: no allocation per step.
+//! `rtol`/`atol` aim at the global error (see [`Settings`]). Everything lives on the stack: no
+//! allocation per step (tests/solver_alloc.rs counts them).
 
 mod dopri5;
 mod rodas4;
