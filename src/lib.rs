@@ -6,6 +6,8 @@
 //! system and an integrator), [`solver`] (integrators), [`analysis`] (linear stability).
 
 pub mod analysis;
+pub mod fmi2;
+pub mod instance;
 pub mod model;
 pub mod ode;
 pub mod solver;

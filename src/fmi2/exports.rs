@@ -1,0 +1,862 @@
+//! The exported `fmi2*` symbols.
+//!
+//! They are safe `extern "C"` functions so that Rust callers (tests, benches) need no `unsafe`;
+//! the pointers they receive are trusted as the FMI standard defines them (valid for the stated
+//! length, or NULL, which is checked).
+#![allow(
+    non_snake_case,
+    non_upper_case_globals,
+    clippy::not_unsafe_ptr_arg_deref
+)]
+
+use std::ffi::{CStr, CString};
+use std::os::raw::c_char;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr;
+
+use super::types::*;
+use crate::instance::fmu_state::FmuState;
+use crate::instance::{
+    func, EventInfo, FmuType, Instance, LogSink, Status, StatusKind, StatusValue,
+};
+
+/// Marks a pointer as one of our components.
+const COMPONENT_TAG: u64 = 0x4d53_5446_4d49_3230;
+
+struct Component {
+    tag: u64,
+    instance: Instance,
+}
+
+/// The importer's logger with its environment and our instance name.
+struct CLogger {
+    logger: fmi2CallbackLogger,
+    env: fmi2ComponentEnvironment,
+    name: CString,
+}
+
+/// A C string without interior NULs.
+fn c_string(s: &str) -> CString {
+    CString::new(s.replace('\0', " ")).unwrap_or_default()
+}
+
+impl LogSink for CLogger {
+    fn log(&self, status: Status, category: &str, message: &str) {
+        let Some(logger) = self.logger else {
+            return;
+        };
+        // The message is a printf format: escape '%'.
+        let msg = c_string(&message.replace('%', "%%"));
+        let cat = c_string(category);
+        // SAFETY: the importer gave this function pointer for exactly this call.
+        unsafe {
+            logger(
+                self.env,
+                self.name.as_ptr(),
+                status as fmi2Status,
+                cat.as_ptr(),
+                msg.as_ptr(),
+            )
+        }
+    }
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        format!("panic: {s}")
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        format!("panic: {s}")
+    } else {
+        "panic".to_string()
+    }
+}
+
+/// The component behind `c`, if it is one of ours.
+fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
+    if c.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL components come from fmi2Instantiate (Box<Component>); the tag check
+    // rejects pointers that were freed by us or never were ours (as far as one can).
+    let comp = unsafe { &mut *(c as *mut Component) };
+    (comp.tag == COMPONENT_TAG).then_some(comp)
+}
+
+/// The error barrier of every function that takes a component.
+fn guard(
+    c: fmi2Component,
+    name: &'static str,
+    f: impl FnOnce(&mut Instance) -> Status,
+) -> fmi2Status {
+    let Some(comp) = component(c) else {
+        return fmi2Error;
+    };
+    match catch_unwind(AssertUnwindSafe(|| f(&mut comp.instance))) {
+        Ok(s) => s as fmi2Status,
+        Err(p) => {
+            let text = panic_text(p.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| comp.instance.poison(name, &text)));
+            fmi2Error
+        }
+    }
+}
+
+/// A slice from a C array; NULL is allowed only for `n == 0`.
+fn slice<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *const T,
+    n: usize,
+) -> Result<&'a [T], Status> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
+        return Err(Status::Error);
+    }
+    // SAFETY: the caller guarantees `n` valid elements (FMI 2.0 calling convention).
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+fn slice_mut<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *mut T,
+    n: usize,
+) -> Result<&'a mut [T], Status> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
+        return Err(Status::Error);
+    }
+    // SAFETY: as in `slice`, for writing.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+fn out_ptr<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *mut T,
+) -> Result<&'a mut T, Status> {
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL"));
+        return Err(Status::Error);
+    }
+    // SAFETY: a non-NULL output argument points to writable memory of its type.
+    Ok(unsafe { &mut *p })
+}
+
+macro_rules! tri {
+    ($e:expr) => {
+        match $e {
+            Ok(v) => v,
+            Err(s) => return s,
+        }
+    };
+}
+
+fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: a non-NULL fmi2String is NUL-terminated.
+    unsafe { CStr::from_ptr(p) }.to_str().ok()
+}
+
+// ----- inquiry -------------------------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetVersion() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+// ----- creation and destruction --------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2Instantiate(
+    instanceName: fmi2String,
+    fmuType: fmi2Type,
+    fmuGUID: fmi2String,
+    _fmuResourceLocation: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    loggingOn: fmi2Boolean,
+) -> fmi2Component {
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return ptr::null_mut();
+        }
+        // SAFETY: non-NULL, points to the importer's callback struct; copied, not kept.
+        let cb = unsafe { *functions };
+        let name = str_arg(instanceName);
+        let sink = CLogger {
+            logger: cb.logger,
+            env: cb.componentEnvironment,
+            name: c_string(name.unwrap_or("")),
+        };
+        let Some(name) = name else {
+            sink.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: instanceName is NULL or not UTF-8",
+            );
+            return ptr::null_mut();
+        };
+        let fmu_type = match fmuType {
+            fmi2ModelExchange => FmuType::ModelExchange,
+            fmi2CoSimulation => FmuType::CoSimulation,
+            other => {
+                sink.log(
+                    Status::Error,
+                    "logStatusError",
+                    &format!(
+                        "fmi2Instantiate: fmuType {other} is not declared (0 = ModelExchange, \
+                         1 = CoSimulation)"
+                    ),
+                );
+                return ptr::null_mut();
+            }
+        };
+        let Some(guid) = str_arg(fmuGUID) else {
+            sink.log(
+                Status::Error,
+                "logStatusError",
+                "fmi2Instantiate: fmuGUID is NULL or not UTF-8",
+            );
+            return ptr::null_mut();
+        };
+        match Instance::new(name, fmu_type, guid, loggingOn != 0, Box::new(sink)) {
+            Ok(instance) => Box::into_raw(Box::new(Component {
+                tag: COMPONENT_TAG,
+                instance,
+            })) as fmi2Component,
+            Err((e, sink)) => {
+                sink.log(Status::Error, "logStatusError", &e.0);
+                ptr::null_mut()
+            }
+        }
+    }));
+    result.unwrap_or(ptr::null_mut())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
+    let Some(comp) = component(c) else {
+        return;
+    };
+    comp.tag = 0;
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: created by Box::into_raw in fmi2Instantiate; the tag was cleared above.
+        drop(unsafe { Box::from_raw(c as *mut Component) });
+    }));
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetDebugLogging(
+    c: fmi2Component,
+    loggingOn: fmi2Boolean,
+    nCategories: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    guard(c, "fmi2SetDebugLogging", |inst| {
+        let cats = tri!(slice(
+            inst,
+            "fmi2SetDebugLogging",
+            "categories",
+            categories,
+            nCategories
+        ));
+        let mut names = Vec::with_capacity(cats.len());
+        for &p in cats {
+            match str_arg(p) {
+                Some(s) => names.push(s),
+                None => {
+                    inst.log_error("fmi2SetDebugLogging: a category is NULL or not UTF-8");
+                    return Status::Error;
+                }
+            }
+        }
+        inst.set_debug_logging(loggingOn != 0, &names)
+    })
+}
+
+// ----- initialization, termination, reset ----------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2SetupExperiment(
+    c: fmi2Component,
+    toleranceDefined: fmi2Boolean,
+    tolerance: fmi2Real,
+    startTime: fmi2Real,
+    stopTimeDefined: fmi2Boolean,
+    stopTime: fmi2Real,
+) -> fmi2Status {
+    guard(c, "fmi2SetupExperiment", |inst| {
+        inst.setup_experiment(
+            (toleranceDefined != 0).then_some(tolerance),
+            startTime,
+            (stopTimeDefined != 0).then_some(stopTime),
+        )
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2EnterInitializationMode", |i| {
+        i.enter_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2ExitInitializationMode", |i| {
+        i.exit_initialization_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2Terminate", |i| i.terminate())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2Reset", |i| i.reset())
+}
+
+// ----- getting and setting values ------------------------------------------------------------
+
+macro_rules! getter {
+    ($fname:ident, $ty:ty, $method:ident) => {
+        #[no_mangle]
+        pub extern "C" fn $fname(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *mut $ty,
+        ) -> fmi2Status {
+            guard(c, stringify!($fname), |inst| {
+                let vrs = tri!(slice(inst, stringify!($fname), "vr", vr, nvr));
+                let out = tri!(slice_mut(inst, stringify!($fname), "value", value, nvr));
+                inst.$method(vrs, out)
+            })
+        }
+    };
+}
+
+macro_rules! setter {
+    ($fname:ident, $ty:ty, $method:ident) => {
+        #[no_mangle]
+        pub extern "C" fn $fname(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            nvr: usize,
+            value: *const $ty,
+        ) -> fmi2Status {
+            guard(c, stringify!($fname), |inst| {
+                let vrs = tri!(slice(inst, stringify!($fname), "vr", vr, nvr));
+                let vals = tri!(slice(inst, stringify!($fname), "value", value, nvr));
+                inst.$method(vrs, vals)
+            })
+        }
+    };
+}
+
+getter!(fmi2GetReal, fmi2Real, get_real);
+getter!(fmi2GetInteger, fmi2Integer, get_integer);
+getter!(fmi2GetBoolean, fmi2Boolean, get_boolean);
+setter!(fmi2SetReal, fmi2Real, set_real);
+setter!(fmi2SetInteger, fmi2Integer, set_integer);
+setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
+
+#[no_mangle]
+pub extern "C" fn fmi2GetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    guard(c, "fmi2GetString", |inst| {
+        let vrs = tri!(slice(inst, "fmi2GetString", "vr", vr, nvr));
+        tri!(slice_mut(inst, "fmi2GetString", "value", value, nvr));
+        inst.get_string(vrs)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetString(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    guard(c, "fmi2SetString", |inst| {
+        let vrs = tri!(slice(inst, "fmi2SetString", "vr", vr, nvr));
+        tri!(slice(inst, "fmi2SetString", "value", value, nvr));
+        inst.set_string(vrs)
+    })
+}
+
+// ----- FMU state -----------------------------------------------------------------------------
+
+/// The FMU state behind `s`, if it is one of ours.
+fn fmu_state<'a>(s: fmi2FMUstate) -> Option<&'a mut FmuState> {
+    if s.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL states come from fmi2GetFMUstate / fmi2DeSerializeFMUstate.
+    let st = unsafe { &mut *(s as *mut FmuState) };
+    st.is_valid().then_some(st)
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+    guard(c, "fmi2GetFMUstate", |inst| {
+        let slot = tri!(out_ptr(inst, "fmi2GetFMUstate", "FMUstate", FMUstate));
+        let existing = if slot.is_null() {
+            None
+        } else {
+            match fmu_state(*slot) {
+                Some(s) => Some(s),
+                None => {
+                    inst.log_error(
+                        "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this FMU",
+                    );
+                    return Status::Error;
+                }
+            }
+        };
+        match inst.get_fmu_state(existing) {
+            Ok(Some(new)) => {
+                *slot = Box::into_raw(new) as fmi2FMUstate;
+                Status::Ok
+            }
+            Ok(None) => Status::Ok,
+            Err(s) => s,
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    guard(c, "fmi2SetFMUstate", |inst| match fmu_state(FMUstate) {
+        Some(s) => inst.set_fmu_state(s),
+        None => {
+            inst.log_error("fmi2SetFMUstate: FMUstate is NULL or not a state of this FMU");
+            Status::Error
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+    guard(c, "fmi2FreeFMUstate", |inst| {
+        let s = inst.check_call(&func::FREE_FMU_STATE);
+        if s != Status::Ok {
+            return s;
+        }
+        if FMUstate.is_null() {
+            return Status::Ok;
+        }
+        // SAFETY: non-NULL pointer to the importer's fmi2FMUstate variable.
+        let slot = unsafe { &mut *FMUstate };
+        if slot.is_null() {
+            return Status::Ok;
+        }
+        let Some(st) = fmu_state(*slot) else {
+            inst.log_error("fmi2FreeFMUstate: *FMUstate is not a state of this FMU");
+            return Status::Error;
+        };
+        st.invalidate();
+        // SAFETY: created by Box::into_raw; invalidated first, so a second free is caught.
+        drop(unsafe { Box::from_raw(*slot as *mut FmuState) });
+        *slot = ptr::null_mut();
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SerializedFMUstateSize(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    guard(c, "fmi2SerializedFMUstateSize", |inst| {
+        let s = inst.check_call(&func::SERIALIZED_FMU_STATE_SIZE);
+        if s != Status::Ok {
+            return s;
+        }
+        let out = tri!(out_ptr(inst, "fmi2SerializedFMUstateSize", "size", size));
+        match fmu_state(FMUstate) {
+            Some(st) => {
+                *out = inst.serialize_state(st).len();
+                Status::Ok
+            }
+            None => {
+                inst.log_error(
+                    "fmi2SerializedFMUstateSize: FMUstate is NULL or not a state of this FMU",
+                );
+                Status::Error
+            }
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SerializeFMUstate(
+    c: fmi2Component,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    guard(c, "fmi2SerializeFMUstate", |inst| {
+        let s = inst.check_call(&func::SERIALIZE_FMU_STATE);
+        if s != Status::Ok {
+            return s;
+        }
+        let Some(st) = fmu_state(FMUstate) else {
+            inst.log_error("fmi2SerializeFMUstate: FMUstate is NULL or not a state of this FMU");
+            return Status::Error;
+        };
+        let bytes = inst.serialize_state(st);
+        if size < bytes.len() {
+            inst.log_error(&format!(
+                "fmi2SerializeFMUstate: buffer of {size} bytes is too small, {} needed \
+                 (see fmi2SerializedFMUstateSize)",
+                bytes.len()
+            ));
+            return Status::Error;
+        }
+        let out = tri!(slice_mut(
+            inst,
+            "fmi2SerializeFMUstate",
+            "serializedState",
+            serializedState,
+            bytes.len()
+        ));
+        for (o, b) in out.iter_mut().zip(&bytes) {
+            *o = *b as fmi2Byte;
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DeSerializeFMUstate(
+    c: fmi2Component,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
+    guard(c, "fmi2DeSerializeFMUstate", |inst| {
+        let bytes = tri!(slice(
+            inst,
+            "fmi2DeSerializeFMUstate",
+            "serializedState",
+            serializedState as *const u8,
+            size
+        ));
+        let slot = tri!(out_ptr(
+            inst,
+            "fmi2DeSerializeFMUstate",
+            "FMUstate",
+            FMUstate
+        ));
+        let new = tri!(inst.deserialize_state(bytes));
+        if let Some(old) = fmu_state(*slot) {
+            // Reuse the importer's existing state object.
+            old.core = new.core;
+        } else {
+            *slot = Box::into_raw(new) as fmi2FMUstate;
+        }
+        Status::Ok
+    })
+}
+
+// ----- directional derivatives ---------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2GetDirectionalDerivative(
+    c: fmi2Component,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetDirectionalDerivative";
+    guard(c, F, |inst| {
+        let unknowns = tri!(slice(inst, F, "vUnknown_ref", vUnknown_ref, nUnknown));
+        let knowns = tri!(slice(inst, F, "vKnown_ref", vKnown_ref, nKnown));
+        let dv_known = tri!(slice(inst, F, "dvKnown", dvKnown, nKnown));
+        let dv_unknown = tri!(slice_mut(inst, F, "dvUnknown", dvUnknown, nUnknown));
+        inst.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
+    })
+}
+
+// ----- Model Exchange ------------------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2EnterEventMode", |i| i.enter_event_mode())
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    guard(c, "fmi2NewDiscreteStates", |inst| {
+        let out = tri!(out_ptr(
+            inst,
+            "fmi2NewDiscreteStates",
+            "fmi2EventInfo",
+            eventInfo
+        ));
+        let mut info = EventInfo::default();
+        let s = inst.new_discrete_states(&mut info);
+        if s <= Status::Warning {
+            let b = |v: bool| v as fmi2Boolean;
+            *out = fmi2EventInfo {
+                newDiscreteStatesNeeded: b(info.new_discrete_states_needed),
+                terminateSimulation: b(info.terminate_simulation),
+                nominalsOfContinuousStatesChanged: b(info.nominals_of_continuous_states_changed),
+                valuesOfContinuousStatesChanged: b(info.values_of_continuous_states_changed),
+                nextEventTimeDefined: b(info.next_event_time_defined),
+                nextEventTime: info.next_event_time,
+            };
+        }
+        s
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2EnterContinuousTimeMode", |i| {
+        i.enter_continuous_time_mode()
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    const F: &str = "fmi2CompletedIntegratorStep";
+    guard(c, F, |inst| {
+        let enter = tri!(out_ptr(inst, F, "enterEventMode", enterEventMode));
+        let term = tri!(out_ptr(inst, F, "terminateSimulation", terminateSimulation));
+        let s = inst.completed_integrator_step();
+        if s <= Status::Warning {
+            *enter = fmi2False;
+            *term = fmi2False;
+        }
+        s
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    guard(c, "fmi2SetTime", |i| i.set_time(time))
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    guard(c, "fmi2SetContinuousStates", |inst| {
+        let xs = tri!(slice(inst, "fmi2SetContinuousStates", "x", x, nx));
+        inst.set_continuous_states(xs)
+    })
+}
+
+macro_rules! me_array_getter {
+    ($fname:ident, $arg:literal, $method:ident) => {
+        #[no_mangle]
+        pub extern "C" fn $fname(c: fmi2Component, values: *mut fmi2Real, n: usize) -> fmi2Status {
+            guard(c, stringify!($fname), |inst| {
+                let out = tri!(slice_mut(inst, stringify!($fname), $arg, values, n));
+                inst.$method(out)
+            })
+        }
+    };
+}
+
+me_array_getter!(fmi2GetDerivatives, "derivatives", get_derivatives);
+me_array_getter!(fmi2GetContinuousStates, "x", get_continuous_states);
+me_array_getter!(fmi2GetNominalsOfContinuousStates, "x_nominal", get_nominals);
+
+#[no_mangle]
+pub extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    guard(c, "fmi2GetEventIndicators", |inst| {
+        tri!(slice_mut(
+            inst,
+            "fmi2GetEventIndicators",
+            "eventIndicators",
+            eventIndicators,
+            ni
+        ));
+        inst.get_event_indicators(ni)
+    })
+}
+
+// ----- Co-Simulation -------------------------------------------------------------------------
+
+#[no_mangle]
+pub extern "C" fn fmi2SetRealInputDerivatives(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2SetRealInputDerivatives";
+    guard(c, F, |inst| {
+        let vrs = tri!(slice(inst, F, "vr", vr, nvr));
+        let orders = tri!(slice(inst, F, "order", order, nvr));
+        let values = tri!(slice(inst, F, "value", value, nvr));
+        inst.set_real_input_derivatives(vrs, orders, values)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealOutputDerivatives(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    const F: &str = "fmi2GetRealOutputDerivatives";
+    guard(c, F, |inst| {
+        let vrs = tri!(slice(inst, F, "vr", vr, nvr));
+        let orders = tri!(slice(inst, F, "order", order, nvr));
+        let out = tri!(slice_mut(inst, F, "value", value, nvr));
+        inst.get_real_output_derivatives(vrs, orders, out)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2DoStep(
+    c: fmi2Component,
+    currentCommunicationPoint: fmi2Real,
+    communicationStepSize: fmi2Real,
+    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+) -> fmi2Status {
+    guard(c, "fmi2DoStep", |i| {
+        i.do_step(currentCommunicationPoint, communicationStepSize)
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
+    guard(c, "fmi2CancelStep", |i| i.cancel_step())
+}
+
+fn status_kind(s: fmi2StatusKind) -> StatusKind {
+    match s {
+        fmi2DoStepStatus => StatusKind::DoStepStatus,
+        fmi2PendingStatus => StatusKind::PendingStatus,
+        fmi2LastSuccessfulTime => StatusKind::LastSuccessfulTime,
+        fmi2Terminated => StatusKind::Terminated,
+        other => StatusKind::Other(other),
+    }
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Status,
+) -> fmi2Status {
+    guard(c, "fmi2GetStatus", |inst| {
+        let out = tri!(out_ptr(inst, "fmi2GetStatus", "value", value));
+        match tri!(inst.get_status(&func::GET_STATUS, status_kind(s))) {
+            StatusValue::Status(v) => *out = v as fmi2Status,
+            _ => return Status::Discard,
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetRealStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    guard(c, "fmi2GetRealStatus", |inst| {
+        let out = tri!(out_ptr(inst, "fmi2GetRealStatus", "value", value));
+        match tri!(inst.get_status(&func::GET_REAL_STATUS, status_kind(s))) {
+            StatusValue::Real(v) => *out = v,
+            _ => return Status::Discard,
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetIntegerStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    guard(c, "fmi2GetIntegerStatus", |inst| {
+        tri!(out_ptr(inst, "fmi2GetIntegerStatus", "value", value));
+        match inst.get_status(&func::GET_INTEGER_STATUS, status_kind(s)) {
+            Ok(_) => Status::Discard,
+            Err(st) => st,
+        }
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetBooleanStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    guard(c, "fmi2GetBooleanStatus", |inst| {
+        let out = tri!(out_ptr(inst, "fmi2GetBooleanStatus", "value", value));
+        match tri!(inst.get_status(&func::GET_BOOLEAN_STATUS, status_kind(s))) {
+            StatusValue::Boolean(v) => *out = v as fmi2Boolean,
+            _ => return Status::Discard,
+        }
+        Status::Ok
+    })
+}
+
+#[no_mangle]
+pub extern "C" fn fmi2GetStringStatus(
+    c: fmi2Component,
+    s: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    guard(c, "fmi2GetStringStatus", |inst| {
+        tri!(out_ptr(inst, "fmi2GetStringStatus", "value", value));
+        match inst.get_status(&func::GET_STRING_STATUS, status_kind(s)) {
+            Ok(_) => Status::Discard,
+            Err(st) => st,
+        }
+    })
+}

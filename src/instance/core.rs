@@ -1,0 +1,804 @@
+//! One model instance of either system, as safe Rust: values, FMI state, integrator. Every
+//! method returns `Err(message)` for a rejected call and then leaves the instance unchanged;
+//! [`super::Instance`] adds the state-machine checks and the logging.
+
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use super::linearization::{output_slopes, NO};
+use super::variables::{self, Causality, Kind, Slot, Variability, Variable};
+use super::{FmiState, FmuType};
+use crate::analysis;
+use crate::model::{
+    Inputs, Options, Params, ReferenceSource, Stage, StageModel, System, PARAM_BOUNDS,
+};
+use crate::ode::OdeSystem;
+use crate::solver::{Integrator, Method, Settings};
+
+/// Default of the `rel_tol` parameter.
+pub const DEFAULT_REL_TOL: f64 = 1e-6;
+
+/// Relative tolerance on time comparisons (communication point, stop time).
+const TIME_RTOL: f64 = 1e-9;
+
+/// Everything that makes up the instance's state; cloned for `fmi2GetFMUstate` and serialized
+/// for `fmi2SerializeFMUstate`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Core<const N: usize> {
+    pub fmu_type: FmuType,
+    pub state: FmiState,
+    pub stage: Stage<N>,
+    /// Continuous state at `time`.
+    pub x: SVector<f64, N>,
+    pub time: f64,
+    /// Input values as last set (CS: at `time`, with `slopes` for the next step).
+    pub inputs: Inputs,
+    /// First derivatives of the inputs for the next `fmi2DoStep` (reset to 0 after it).
+    pub slopes: Inputs,
+    pub method: Method,
+    pub rel_tol: f64,
+    /// `rel_tol` was set explicitly: it wins over the tolerance of fmi2SetupExperiment.
+    pub rel_tol_set: bool,
+    pub setup_tolerance: Option<f64>,
+    pub max_step: f64,
+    pub stop_time: Option<f64>,
+    pub last_successful_time: f64,
+    pub integrator: Integrator<N>,
+    /// Inputs or parameters changed since the last step: the integrator must restart.
+    pub dirty: bool,
+    /// `(lambda_max, linearly_stable)` for the current parameters, `None` when outdated.
+    pub stability: Option<(f64, bool)>,
+}
+
+/// A rejected call: the message names the variable, the value and what is allowed.
+pub type Rejected = String;
+
+fn describe(v: &Variable) -> String {
+    format!("variable {} (valueReference {})", v.name, v.vr)
+}
+
+impl<const N: usize> Core<N>
+where
+    Stage<N>: StageModel<N>,
+{
+    pub fn new(fmu_type: FmuType) -> Self {
+        let stage = Stage::<N>::new(Params::default(), Options::default());
+        let x = SVector::<f64, N>::zeros();
+        let settings =
+            Settings::with_nominals(Method::default(), DEFAULT_REL_TOL, &stage.state_nominals());
+        Self {
+            fmu_type,
+            state: FmiState::Instantiated,
+            stage,
+            x,
+            time: 0.0,
+            inputs: Inputs::default(),
+            slopes: Inputs::default(),
+            method: Method::default(),
+            rel_tol: DEFAULT_REL_TOL,
+            rel_tol_set: false,
+            setup_tolerance: None,
+            max_step: 0.0,
+            stop_time: None,
+            last_successful_time: 0.0,
+            integrator: Integrator::new(settings, 0.0, x),
+            dirty: true,
+            stability: None,
+        }
+    }
+
+    pub fn system(&self) -> System {
+        <Stage<N> as StageModel<N>>::SYSTEM
+    }
+
+    fn lookup(&self, vr: u32) -> Result<&'static Variable, Rejected> {
+        variables::find(self.system(), vr).ok_or_else(|| {
+            format!(
+                "unknown valueReference {vr} for MotionStage{}",
+                capitalized(self.system())
+            )
+        })
+    }
+
+    fn kind_error(v: &Variable, wanted: &str) -> Rejected {
+        let is = match v.kind {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+            Kind::Enumeration(_) => "Enumeration (use fmi2Get/SetInteger)",
+        };
+        format!("{} is of type {is}, not {wanted}", describe(v))
+    }
+
+    // ----- values --------------------------------------------------------------------------
+
+    /// The stability verdict, computed when outdated.
+    fn stability(&mut self) -> (f64, bool) {
+        if let Some(s) = self.stability {
+            return s;
+        }
+        let s = match analysis::linear_stability(self.system(), &self.stage.params) {
+            Ok(st) => (st.lambda_max, st.stable),
+            Err(_) => (f64::NAN, false),
+        };
+        self.stability = Some(s);
+        s
+    }
+
+    /// Recomputes lambda_max; a warning text when there is no slipping equilibrium.
+    pub fn update_stability(&mut self) -> Option<String> {
+        self.stability = None;
+        match analysis::linear_stability(self.system(), &self.stage.params) {
+            Ok(st) => {
+                self.stability = Some((st.lambda_max, st.stable));
+                None
+            }
+            Err(e) => {
+                self.stability = Some((f64::NAN, false));
+                Some(format!(
+                    "linear stability analysis not available ({e}): lambda_max = NaN, \
+                     linearly_stable = false"
+                ))
+            }
+        }
+    }
+
+    fn ref_in_use_is_external(&self) -> bool {
+        self.stage.options.reference_source == ReferenceSource::External
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
+        let mut outputs = None;
+        let mut derivs = None;
+        for (k, &vr) in vrs.iter().enumerate() {
+            let v = self.lookup(vr)?;
+            if v.kind != Kind::Real {
+                return Err(Self::kind_error(v, "Real"));
+            }
+            out[k] = match v.slot {
+                Slot::Param => self.stage.params.get(v.name).unwrap_or(f64::NAN),
+                Slot::RelTol => self.rel_tol,
+                Slot::MaxStep => self.max_step,
+                Slot::Input(i) => self.inputs.to_array()[i],
+                Slot::State(s) => s.index(self.system()).map_or(f64::NAN, |i| self.x[i]),
+                Slot::Derivative(s) => {
+                    let f = *derivs.get_or_insert_with(|| self.stage.rhs(self.time, &self.x));
+                    s.index(self.system()).map_or(f64::NAN, |i| f[i])
+                }
+                Slot::Output(o) => {
+                    let y = *outputs.get_or_insert_with(|| self.stage.outputs(self.time, &self.x));
+                    output_value(&y, o.index())
+                }
+                Slot::LambdaMax => self.stability().0,
+                _ => return Err(Self::kind_error(v, "Real")),
+            };
+        }
+        Ok(())
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Rejected> {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let v = self.lookup(vr)?;
+            out[k] = match v.slot {
+                Slot::ReferenceSource => match self.stage.options.reference_source {
+                    ReferenceSource::InternalRamp => 1,
+                    ReferenceSource::External => 2,
+                },
+                Slot::Solver => method_index(self.method),
+                _ => return Err(Self::kind_error(v, "Integer")),
+            };
+        }
+        Ok(())
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Rejected> {
+        for (k, &vr) in vrs.iter().enumerate() {
+            let v = self.lookup(vr)?;
+            out[k] = match v.slot {
+                Slot::UseInternalController => self.stage.options.use_internal_controller,
+                Slot::UseFeedforward => self.stage.options.use_feedforward,
+                Slot::LinearlyStable => self.stability().1,
+                _ => return Err(Self::kind_error(v, "Boolean")),
+            } as i32;
+        }
+        Ok(())
+    }
+
+    /// Whether `v` may be set now (FMI 2.0 section 4.2.4 / 3.2.3).
+    fn check_settable(&self, v: &Variable) -> Result<(), Rejected> {
+        use FmiState::*;
+        let st = self.state;
+        let before_init = matches!(st, Instantiated | InitializationMode);
+        let ok = match (v.causality, v.variability) {
+            (Causality::Parameter, Variability::Fixed) => before_init,
+            (Causality::Parameter, Variability::Tunable) => {
+                before_init
+                    || match self.fmu_type {
+                        FmuType::CoSimulation => st == StepComplete,
+                        FmuType::ModelExchange => st == EventMode,
+                    }
+            }
+            (Causality::Input, _) => {
+                before_init || matches!(st, StepComplete | EventMode | ContinuousTimeMode)
+            }
+            (Causality::Output, _) if v.is_state() => before_init,
+            _ => {
+                return Err(format!(
+                    "{} is {}: it cannot be set",
+                    describe(v),
+                    match v.causality {
+                        Causality::CalculatedParameter => "a calculated parameter",
+                        Causality::Local => "a state derivative",
+                        _ => "a calculated output",
+                    }
+                ))
+            }
+        };
+        if ok {
+            return Ok(());
+        }
+        let allowed = match (v.causality, v.variability, self.fmu_type) {
+            (Causality::Parameter, Variability::Fixed, _) => {
+                "it is a fixed parameter, settable only before fmi2ExitInitializationMode"
+            }
+            (Causality::Parameter, _, FmuType::CoSimulation) => {
+                "it is a tunable parameter, settable before fmi2ExitInitializationMode and \
+                 between communication steps"
+            }
+            (Causality::Parameter, _, FmuType::ModelExchange) => {
+                "it is a tunable parameter, settable before fmi2ExitInitializationMode and in \
+                 Event Mode"
+            }
+            (Causality::Output, _, _) => {
+                "it is a state, whose start value is settable only before \
+                 fmi2ExitInitializationMode"
+            }
+            _ => "inputs are not settable in this state",
+        };
+        Err(format!(
+            "{} cannot be set in state {:?}: {allowed}",
+            describe(v),
+            st
+        ))
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Option<String>, Rejected> {
+        let before_init = matches!(
+            self.state,
+            FmiState::Instantiated | FmiState::InitializationMode
+        );
+        // Pass 1: check everything, so that a rejected call changes nothing.
+        let mut params = self.stage.params;
+        let mut any_param = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.lookup(vr)?;
+            if v.kind != Kind::Real {
+                return Err(Self::kind_error(v, "Real"));
+            }
+            self.check_settable(v)?;
+            if !value.is_finite() {
+                return Err(format!(
+                    "{} = {value}: allowed are finite values only",
+                    describe(v)
+                ));
+            }
+            match v.slot {
+                Slot::Param => {
+                    check_bound(v.name, value)?;
+                    let _ = params.set(v.name, value);
+                    any_param = true;
+                }
+                Slot::RelTol => {
+                    let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
+                    if !(lo..=hi).contains(&value) {
+                        return Err(format!(
+                            "{} = {value}: allowed is {lo} <= rel_tol <= {hi}",
+                            describe(v)
+                        ));
+                    }
+                }
+                Slot::MaxStep if value < 0.0 => {
+                    return Err(format!(
+                        "{} = {value}: allowed is max_step >= 0 (0: no limit)",
+                        describe(v)
+                    ));
+                }
+                _ => {}
+            }
+        }
+        if any_param && !before_init {
+            params
+                .validate()
+                .map_err(|e| format!("rejected, the parameters would be invalid: {e}"))?;
+        }
+        // Pass 2: apply.
+        let mut retuned = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let Some(v) = variables::find(self.system(), vr) else {
+                continue;
+            };
+            match v.slot {
+                Slot::Param => {
+                    let _ = self.stage.params.set(v.name, value);
+                    retuned = true;
+                }
+                Slot::RelTol => {
+                    self.rel_tol = value;
+                    self.rel_tol_set = true;
+                }
+                Slot::MaxStep => self.max_step = value,
+                Slot::Input(i) => {
+                    let mut a = self.inputs.to_array();
+                    a[i] = value;
+                    self.inputs = Inputs::from_array(a);
+                    self.dirty = true;
+                }
+                Slot::State(s) => {
+                    if let Some(i) = s.index(self.system()) {
+                        self.x[i] = value;
+                    }
+                }
+                _ => {}
+            }
+        }
+        self.sync_input_signal();
+        if retuned {
+            self.dirty = true;
+            if before_init {
+                self.stability = None;
+            } else {
+                return Ok(self.update_stability());
+            }
+        }
+        Ok(None)
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Rejected> {
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let v = self.lookup(vr)?;
+            let Kind::Enumeration(e) = v.kind else {
+                return Err(Self::kind_error(v, "Integer"));
+            };
+            self.check_settable(v)?;
+            let n = e.items().len() as i32;
+            if !(1..=n).contains(&value) {
+                let names: Vec<String> = e
+                    .items()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (name, _))| format!("{} = {name}", i + 1))
+                    .collect();
+                return Err(format!(
+                    "{} = {value}: allowed are {}",
+                    describe(v),
+                    names.join(", ")
+                ));
+            }
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let Some(v) = variables::find(self.system(), vr) else {
+                continue;
+            };
+            match v.slot {
+                Slot::ReferenceSource => {
+                    self.stage.options.reference_source = if value == 1 {
+                        ReferenceSource::InternalRamp
+                    } else {
+                        ReferenceSource::External
+                    }
+                }
+                Slot::Solver => {
+                    self.method = Method::ALL[(value - 1) as usize % Method::ALL.len()];
+                }
+                _ => {}
+            }
+        }
+        self.dirty = true;
+        Ok(())
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Rejected> {
+        for &vr in vrs {
+            let v = self.lookup(vr)?;
+            if v.kind != Kind::Boolean {
+                return Err(Self::kind_error(v, "Boolean"));
+            }
+            self.check_settable(v)?;
+        }
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let Some(v) = variables::find(self.system(), vr) else {
+                continue;
+            };
+            match v.slot {
+                Slot::UseInternalController => {
+                    self.stage.options.use_internal_controller = value != 0
+                }
+                Slot::UseFeedforward => self.stage.options.use_feedforward = value != 0,
+                _ => {}
+            }
+        }
+        self.dirty = true;
+        Ok(())
+    }
+
+    /// Makes `stage.input` the signal of the current step: held values plus slopes from `time`.
+    fn sync_input_signal(&mut self) {
+        self.stage.input.t0 = self.time;
+        self.stage.input.value = self.inputs;
+        self.stage.input.slope = self.slopes;
+    }
+
+    // ----- life cycle ----------------------------------------------------------------------
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<(), Rejected> {
+        if !start.is_finite() {
+            return Err(format!("startTime = {start}: allowed is a finite time"));
+        }
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(format!("tolerance = {tol}: allowed is a finite value > 0"));
+            }
+        }
+        if let Some(stop) = stop {
+            if !(stop.is_finite() && stop >= start) {
+                return Err(format!(
+                    "stopTime = {stop}: allowed is a finite time >= startTime ({start})"
+                ));
+            }
+        }
+        self.setup_tolerance = tolerance;
+        self.time = start;
+        self.last_successful_time = start;
+        self.stop_time = stop;
+        self.sync_input_signal();
+        Ok(())
+    }
+
+    /// The relative tolerance in force: explicit `rel_tol`, else the experiment's, else default.
+    pub fn effective_rtol(&self) -> f64 {
+        match (self.rel_tol_set, self.setup_tolerance) {
+            (false, Some(t)) => t.clamp(1e-12, 0.1),
+            _ => self.rel_tol,
+        }
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<Option<String>, Rejected> {
+        self.stage
+            .params
+            .validate()
+            .map_err(|e| format!("{e}; fix it before leaving Initialization Mode"))?;
+        let warning = self.update_stability();
+        let mut settings = Settings::with_nominals(
+            self.method,
+            self.effective_rtol(),
+            &self.stage.state_nominals(),
+        );
+        settings.max_step = if self.max_step > 0.0 {
+            self.max_step
+        } else {
+            f64::INFINITY
+        };
+        self.sync_input_signal();
+        self.integrator = Integrator::new(settings, self.time, self.x);
+        self.dirty = false;
+        self.last_successful_time = self.time;
+        self.state = match self.fmu_type {
+            FmuType::CoSimulation => FmiState::StepComplete,
+            FmuType::ModelExchange => FmiState::EventMode,
+        };
+        Ok(warning)
+    }
+
+    // ----- Co-Simulation -------------------------------------------------------------------
+
+    /// One communication step to exactly `tc + h`. No allocation unless it fails.
+    pub fn do_step(&mut self, tc: f64, h: f64) -> Result<(), Rejected> {
+        if !(h > 0.0 && h.is_finite()) {
+            return Err(format!(
+                "communicationStepSize = {h}: allowed is a finite value > 0"
+            ));
+        }
+        let tol = TIME_RTOL * self.time.abs().max(h);
+        if !tc.is_finite() || (tc - self.time).abs() > tol {
+            return Err(format!(
+                "currentCommunicationPoint = {tc} does not match the FMU's time {} \
+                 (allowed difference {tol:e})",
+                self.time
+            ));
+        }
+        let t_end = tc + h;
+        if let Some(stop) = self.stop_time {
+            if t_end > stop + TIME_RTOL * stop.abs().max(h) {
+                return Err(format!(
+                    "step to t = {t_end} ends past stopTime = {stop} set in fmi2SetupExperiment"
+                ));
+            }
+        }
+        if self.dirty {
+            self.sync_input_signal();
+            self.integrator.invalidate();
+            self.dirty = false;
+        }
+        if let Err(e) = self.integrator.integrate_to(&self.stage, t_end) {
+            self.state = FmiState::Error;
+            return Err(format!(
+                "integration from t = {} to {t_end} failed: {e}; outputs stay at the last \
+                 successful time {}",
+                self.time, self.last_successful_time
+            ));
+        }
+        let x = self.integrator.state();
+        if !x.iter().all(|v| v.is_finite()) {
+            self.state = FmiState::Error;
+            return Err(format!(
+                "non-finite state at t = {t_end}; outputs stay at the last successful time {}",
+                self.last_successful_time
+            ));
+        }
+        self.x = x;
+        // Interpolated inputs continue to the communication point, then are held.
+        if self.slopes != Inputs::default() {
+            self.inputs = self.stage.input.at(t_end);
+            self.slopes = Inputs::default();
+            self.dirty = true;
+        }
+        self.time = t_end;
+        self.last_successful_time = t_end;
+        self.stage.input.t0 = t_end;
+        self.stage.input.value = self.inputs;
+        Ok(())
+    }
+
+    pub fn set_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Result<(), Rejected> {
+        for k in 0..vrs.len() {
+            let v = self.lookup(vrs[k])?;
+            if v.causality != Causality::Input {
+                return Err(format!("{} is not an input", describe(v)));
+            }
+            if orders[k] != 1 {
+                return Err(format!(
+                    "order {} for {}: allowed is 1 (first derivative only)",
+                    orders[k],
+                    describe(v)
+                ));
+            }
+            if !values[k].is_finite() {
+                return Err(format!(
+                    "derivative of {} = {}: allowed are finite values only",
+                    describe(v),
+                    values[k]
+                ));
+            }
+        }
+        let mut a = self.slopes.to_array();
+        for k in 0..vrs.len() {
+            if let Some(Variable {
+                slot: Slot::Input(i),
+                ..
+            }) = variables::find(self.system(), vrs[k])
+            {
+                a[*i] = values[k];
+            }
+        }
+        self.slopes = Inputs::from_array(a);
+        self.dirty = true;
+        self.sync_input_signal();
+        Ok(())
+    }
+
+    /// Time derivative of the reference in use, `[r, r_dot, r_ddot]'`.
+    fn reference_rate(&self) -> [f64; 3] {
+        if self.ref_in_use_is_external() {
+            [
+                self.stage.input.slope.r,
+                self.stage.input.slope.r_dot,
+                self.stage.input.slope.r_ddot,
+            ]
+        } else {
+            [self.stage.params.v_r, 0.0, 0.0]
+        }
+    }
+
+    pub fn get_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        out: &mut [f64],
+    ) -> Result<(), Rejected> {
+        let f = self.stage.rhs(self.time, &self.x);
+        let slopes = output_slopes(&self.stage, &self.x);
+        let rate = self.reference_rate();
+        for k in 0..vrs.len() {
+            let v = self.lookup(vrs[k])?;
+            if v.causality != Causality::Output {
+                return Err(format!("{} is not an output", describe(v)));
+            }
+            if orders[k] != 1 {
+                return Err(format!(
+                    "order {} for {}: allowed is 1 (maxOutputDerivativeOrder)",
+                    orders[k],
+                    describe(v)
+                ));
+            }
+            out[k] = match v.slot {
+                Slot::State(s) => s.index(self.system()).map_or(f64::NAN, |i| f[i]),
+                Slot::Output(o) => {
+                    let i = o.index();
+                    let mut d = (slopes.dx.row(i) * f)[0];
+                    for (j, r) in rate.iter().enumerate() {
+                        d += slopes.dref[(i, j)] * r;
+                    }
+                    d
+                }
+                _ => f64::NAN,
+            };
+        }
+        Ok(())
+    }
+
+    // ----- Model Exchange ------------------------------------------------------------------
+
+    pub fn set_time(&mut self, t: f64) -> Result<(), Rejected> {
+        if !t.is_finite() {
+            return Err(format!("time = {t}: allowed is a finite time"));
+        }
+        self.time = t;
+        self.sync_input_signal();
+        Ok(())
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Rejected> {
+        self.check_len("nx", x.len())?;
+        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "state {} = {v}: allowed are finite values only",
+                <Stage<N> as StageModel<N>>::STATE_NAMES[i]
+            ));
+        }
+        self.x.as_mut_slice().copy_from_slice(x);
+        Ok(())
+    }
+
+    fn check_len(&self, what: &str, n: usize) -> Result<(), Rejected> {
+        if n == N {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} = {n}: this model has {N} continuous states"
+            ))
+        }
+    }
+
+    pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), Rejected> {
+        self.check_len("nx", out.len())?;
+        out.copy_from_slice(self.x.as_slice());
+        Ok(())
+    }
+
+    pub fn get_derivatives(&self, out: &mut [f64]) -> Result<(), Rejected> {
+        self.check_len("nx", out.len())?;
+        let f = self.stage.rhs(self.time, &self.x);
+        out.copy_from_slice(f.as_slice());
+        if out.iter().all(|v| v.is_finite()) {
+            Ok(())
+        } else {
+            Err(format!("non-finite derivative at t = {}", self.time))
+        }
+    }
+
+    pub fn get_nominals(&self, out: &mut [f64]) -> Result<(), Rejected> {
+        self.check_len("nx", out.len())?;
+        out.copy_from_slice(self.stage.state_nominals().as_slice());
+        Ok(())
+    }
+
+    // ----- directional derivatives ---------------------------------------------------------
+
+    pub fn directional_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Result<(), Rejected> {
+        let sys = self.system();
+        let mut seed_x = SVector::<f64, N>::zeros();
+        let mut seed_u = SVector::<f64, 4>::zeros();
+        for (&vr, &dv) in knowns.iter().zip(dv_known) {
+            let v = self.lookup(vr)?;
+            match v.slot {
+                Slot::State(s) => seed_x[s.index(sys).unwrap_or(0)] += dv,
+                Slot::Input(i) => seed_u[i] += dv,
+                _ => {
+                    return Err(format!(
+                        "{} as a known: allowed are states and inputs",
+                        describe(v)
+                    ))
+                }
+            }
+        }
+        let dx =
+            self.stage.jacobian(self.time, &self.x) * seed_x + self.stage.input_jacobian() * seed_u;
+        let s = output_slopes(&self.stage, &self.x);
+        let mut seed_ref = SVector::<f64, 3>::zeros();
+        if self.ref_in_use_is_external() {
+            seed_ref = SVector::<f64, 3>::new(seed_u[0], seed_u[1], seed_u[2]);
+        }
+        let dy: SVector<f64, NO> = s.dx * seed_x + s.dref * seed_ref;
+        for (k, &vr) in unknowns.iter().enumerate() {
+            let v = self.lookup(vr)?;
+            dv_unknown[k] = match v.slot {
+                Slot::Derivative(st) => dx[st.index(sys).unwrap_or(0)],
+                Slot::State(st) => seed_x[st.index(sys).unwrap_or(0)],
+                Slot::Output(o) => dy[o.index()],
+                _ => {
+                    return Err(format!(
+                        "{} as an unknown: allowed are state derivatives and outputs",
+                        describe(v)
+                    ))
+                }
+            };
+        }
+        Ok(())
+    }
+}
+
+/// Lower bound of a real parameter (strict where the model needs it).
+fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
+    let Some((_, bound)) = PARAM_BOUNDS.iter().find(|(n, _)| *n == name) else {
+        return Ok(());
+    };
+    let ok = match bound {
+        crate::model::Bound::Positive => value > 0.0,
+        crate::model::Bound::NonNegative => value >= 0.0,
+        crate::model::Bound::Any => true,
+    };
+    if ok {
+        Ok(())
+    } else {
+        let allowed = match bound {
+            crate::model::Bound::Positive => "> 0",
+            _ => ">= 0",
+        };
+        Err(format!(
+            "parameter {name} = {value}: allowed is {name} {allowed}"
+        ))
+    }
+}
+
+fn output_value(y: &crate::model::Outputs, i: usize) -> f64 {
+    [
+        y.r_ref,
+        y.e,
+        y.e_dot,
+        y.e_b,
+        y.f_friction,
+        y.f_fi,
+        y.f_control,
+    ][i]
+}
+
+/// 1-based position of `m` in the `solver` enumeration.
+pub fn method_index(m: Method) -> i32 {
+    Method::ALL
+        .iter()
+        .position(|&a| a == m)
+        .map_or(1, |i| i as i32 + 1)
+}
+
+pub fn capitalized(s: System) -> &'static str {
+    match s {
+        System::Alpha => "Alpha",
+        System::Beta => "Beta",
+    }
+}

@@ -1,0 +1,128 @@
+//! `documentation/index.html` of each FMU, written from the same variable table as the XML.
+
+use super::model_description::{guid, model_identifier};
+use super::variables::{self, Causality, Kind, Variability};
+use crate::model::System;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn about(system: System) -> &'static str {
+    match system {
+        System::Alpha => {
+            "<p>System &alpha; of the paper: the conventional stage. Table and bearing move as \
+             one body of mass m<sub>t</sub> + m<sub>b</sub>; LuGre friction acts on it. States \
+             [q_t, v_t, z, e_int].</p>"
+        }
+        System::Beta => {
+            "<p>System &beta; of the paper: the stage with a friction isolator. The table \
+             (m<sub>t</sub>, driven by the actuator) and the bearing (m<sub>b</sub>, carrying the \
+             LuGre friction) are coupled by the isolator f<sub>FI</sub> = k<sub>FI</sub> \
+             (q<sub>b</sub> - q<sub>t</sub>) + c<sub>FI</sub> (v<sub>b</sub> - v<sub>t</sub>). \
+             States [q_t, q_b, v_t, v_b, z, e_int].</p>"
+        }
+    }
+}
+
+/// The HTML page of `system`'s FMU.
+pub fn index_html(system: System) -> String {
+    let id = model_identifier(system);
+    let mut rows = String::new();
+    for v in variables::of_system(system) {
+        let kind = match v.kind {
+            Kind::Real => "Real".to_string(),
+            Kind::Integer => "Integer".to_string(),
+            Kind::Boolean => "Boolean".to_string(),
+            Kind::Enumeration(e) => {
+                let items: Vec<String> = e
+                    .items()
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (n, _))| format!("{} = {n}", i + 1))
+                    .collect();
+                format!("Enumeration ({})", items.join(", "))
+            }
+        };
+        let causality = match v.causality {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
+        };
+        let variability = match v.variability {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Continuous => "continuous",
+        };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{causality} / \
+             {variability}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(v.name),
+            v.vr,
+            esc(&kind),
+            esc(v.unit.unwrap_or("")),
+            esc(v.description)
+        ));
+    }
+    format!(
+        r#"<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{id}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; line-height: 1.4; }}
+table {{ border-collapse: collapse; }}
+td, th {{ border: 1px solid #ccc; padding: 0.2em 0.5em; text-align: left; vertical-align: top; }}
+code, pre {{ background: #f4f4f4; }}
+</style>
+</head>
+<body>
+<h1>{id}</h1>
+<p>FMI 2.0 FMU (Model Exchange and Co-Simulation) of a precision motion stage with LuGre
+friction, a PID controller with feedforward and a reference generator, after "Friction Induced
+Instability and Vibration in a Precision Motion Stage with a Friction Isolator" (Wang, Dong,
+Barry, Okwudire). GUID <code>{guid}</code>.</p>
+
+<h2>Model</h2>
+{about}
+<p>LuGre friction: z' = v - |v| z / g(v), g(v) = (f_C + (f_S - f_C) exp(-(v/v_s)<sup>2</sup>)) /
+sigma_0, f_f = sigma_0 z + sigma_1 z' + sigma_2 v. Controller: u = -k_p e - k_i e_int - k_d e'
++ (m_t + m_b) r'' with e = q_t - r and e_int the integral of e. The reference is the internal
+ramp r = v_r t or the inputs r, r_dot, r_ddot (<code>reference_source</code>); with
+<code>use_internal_controller = false</code> the input F_ext is the whole actuator force.</p>
+<p>In Co-Simulation an internal adaptive integrator (<code>solver</code>, <code>rel_tol</code>,
+<code>max_step</code>; the tolerance of fmi2SetupExperiment is used unless rel_tol is set)
+lands exactly on every communication point. <code>lambda_max</code> and
+<code>linearly_stable</code> are the paper's linear stability analysis at the slipping
+equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d are retuned.
+With v_r = 0 there is no slipping equilibrium: lambda_max is NaN and a warning is logged.</p>
+
+<h2>Figures</h2>
+<!-- schematics and a simulated trajectory are added here -->
+<p>(Schematic and example plot: to be added.)</p>
+
+<h2>Variables</h2>
+<table>
+<tr><th>name</th><th>valueReference</th><th>type</th><th>causality / variability</th><th>unit</th><th>description</th></tr>
+{rows}</table>
+
+<h2>Quick start (Python, FMPy)</h2>
+<pre>
+from fmpy import simulate_fmu
+res = simulate_fmu("{id}.fmu", fmi_type="CoSimulation", stop_time=2.0, output_interval=1e-3,
+                   start_values={{"k_p": 2e4, "k_i": 1e6, "k_d": 200}})
+print(res["q_t"][-1], res["e"][-1])
+</pre>
+</body>
+</html>
+"#,
+        guid = guid(system),
+        about = about(system),
+    )
+}

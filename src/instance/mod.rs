@@ -1,0 +1,682 @@
+//! The FMI 2.0 instance as safe Rust: the state machine with an allowed-state mask per function
+//! (as in the Reference-FMUs), logging through the importer's callback, and FMU states.
+//! [`crate::fmi2`] only converts C pointers and calls into here.
+
+pub mod core;
+pub mod documentation;
+pub mod fmu_state;
+pub mod linearization;
+pub mod model_description;
+pub mod variables;
+
+use serde::{Deserialize, Serialize};
+
+use self::core::{Core, Rejected};
+use crate::model::System;
+
+/// `fmi2Status`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(i32)]
+pub enum Status {
+    Ok = 0,
+    Warning = 1,
+    Discard = 2,
+    Error = 3,
+    Fatal = 4,
+    Pending = 5,
+}
+
+/// `fmi2Type`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FmuType {
+    ModelExchange,
+    CoSimulation,
+}
+
+/// The states of the FMI 2.0 state machines (ME and CS together).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum FmiState {
+    Instantiated,
+    InitializationMode,
+    EventMode,
+    ContinuousTimeMode,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+impl FmiState {
+    const fn bit(self) -> u8 {
+        1 << self as u8
+    }
+}
+
+const INSTANTIATED: u8 = FmiState::Instantiated.bit();
+const INIT: u8 = FmiState::InitializationMode.bit();
+const EVENT: u8 = FmiState::EventMode.bit();
+const CONT: u8 = FmiState::ContinuousTimeMode.bit();
+const STEP: u8 = FmiState::StepComplete.bit();
+const TERMINATED: u8 = FmiState::Terminated.bit();
+const ERROR: u8 = FmiState::Error.bit();
+const ANY: u8 = INSTANTIATED | INIT | EVENT | CONT | STEP | TERMINATED | ERROR;
+const GETTABLE: u8 = INIT | EVENT | CONT | STEP | TERMINATED | ERROR;
+
+/// An FMI function: its name, the states it may be called in, and the interfaces it belongs to.
+#[derive(Clone, Copy, Debug)]
+pub struct Func {
+    pub name: &'static str,
+    mask: u8,
+    me: bool,
+    cs: bool,
+}
+
+const fn both(name: &'static str, mask: u8) -> Func {
+    Func {
+        name,
+        mask,
+        me: true,
+        cs: true,
+    }
+}
+const fn me(name: &'static str, mask: u8) -> Func {
+    Func {
+        name,
+        mask,
+        me: true,
+        cs: false,
+    }
+}
+const fn cs(name: &'static str, mask: u8) -> Func {
+    Func {
+        name,
+        mask,
+        me: false,
+        cs: true,
+    }
+}
+
+pub mod func {
+    //! The allowed-state mask of every function (FMI 2.0 sections 3.2.3 and 4.2.4).
+    use super::*;
+    pub const SET_DEBUG_LOGGING: Func = both("fmi2SetDebugLogging", ANY);
+    pub const SETUP_EXPERIMENT: Func = both("fmi2SetupExperiment", INSTANTIATED);
+    pub const ENTER_INITIALIZATION_MODE: Func = both("fmi2EnterInitializationMode", INSTANTIATED);
+    pub const EXIT_INITIALIZATION_MODE: Func = both("fmi2ExitInitializationMode", INIT);
+    pub const TERMINATE: Func = both("fmi2Terminate", EVENT | CONT | STEP);
+    pub const RESET: Func = both("fmi2Reset", ANY);
+    pub const GET_REAL: Func = both("fmi2GetReal", GETTABLE);
+    pub const GET_INTEGER: Func = both("fmi2GetInteger", GETTABLE);
+    pub const GET_BOOLEAN: Func = both("fmi2GetBoolean", GETTABLE);
+    pub const GET_STRING: Func = both("fmi2GetString", GETTABLE);
+    pub const SET_REAL: Func = both("fmi2SetReal", INSTANTIATED | INIT | EVENT | CONT | STEP);
+    pub const SET_INTEGER: Func = both("fmi2SetInteger", INSTANTIATED | INIT | EVENT | STEP);
+    pub const SET_BOOLEAN: Func = both("fmi2SetBoolean", INSTANTIATED | INIT | EVENT | STEP);
+    pub const SET_STRING: Func = both("fmi2SetString", INSTANTIATED | INIT | EVENT | STEP);
+    pub const GET_FMU_STATE: Func = both("fmi2GetFMUstate", ANY);
+    pub const SET_FMU_STATE: Func = both("fmi2SetFMUstate", ANY);
+    pub const FREE_FMU_STATE: Func = both("fmi2FreeFMUstate", ANY);
+    pub const SERIALIZED_FMU_STATE_SIZE: Func = both("fmi2SerializedFMUstateSize", ANY);
+    pub const SERIALIZE_FMU_STATE: Func = both("fmi2SerializeFMUstate", ANY);
+    pub const DESERIALIZE_FMU_STATE: Func = both("fmi2DeSerializeFMUstate", ANY);
+    pub const GET_DIRECTIONAL_DERIVATIVE: Func = both("fmi2GetDirectionalDerivative", GETTABLE);
+    pub const ENTER_EVENT_MODE: Func = me("fmi2EnterEventMode", EVENT | CONT);
+    pub const NEW_DISCRETE_STATES: Func = me("fmi2NewDiscreteStates", EVENT);
+    pub const ENTER_CONTINUOUS_TIME_MODE: Func = me("fmi2EnterContinuousTimeMode", EVENT);
+    pub const COMPLETED_INTEGRATOR_STEP: Func = me("fmi2CompletedIntegratorStep", CONT);
+    pub const SET_TIME: Func = me("fmi2SetTime", EVENT | CONT);
+    pub const SET_CONTINUOUS_STATES: Func = me("fmi2SetContinuousStates", CONT);
+    pub const GET_EVENT_INDICATORS: Func = me(
+        "fmi2GetEventIndicators",
+        INIT | EVENT | CONT | TERMINATED | ERROR,
+    );
+    pub const GET_CONTINUOUS_STATES: Func = me(
+        "fmi2GetContinuousStates",
+        INIT | EVENT | CONT | TERMINATED | ERROR,
+    );
+    pub const GET_DERIVATIVES: Func = me("fmi2GetDerivatives", EVENT | CONT | TERMINATED | ERROR);
+    pub const GET_NOMINALS: Func = me(
+        "fmi2GetNominalsOfContinuousStates",
+        INSTANTIATED | EVENT | CONT | TERMINATED | ERROR,
+    );
+    pub const SET_REAL_INPUT_DERIVATIVES: Func =
+        cs("fmi2SetRealInputDerivatives", INSTANTIATED | INIT | STEP);
+    pub const GET_REAL_OUTPUT_DERIVATIVES: Func =
+        cs("fmi2GetRealOutputDerivatives", STEP | TERMINATED | ERROR);
+    pub const DO_STEP: Func = cs("fmi2DoStep", STEP);
+    pub const CANCEL_STEP: Func = cs("fmi2CancelStep", 0);
+    pub const GET_STATUS: Func = cs("fmi2GetStatus", STEP | TERMINATED | ERROR);
+    pub const GET_REAL_STATUS: Func = cs("fmi2GetRealStatus", STEP | TERMINATED | ERROR);
+    pub const GET_INTEGER_STATUS: Func = cs("fmi2GetIntegerStatus", STEP | TERMINATED | ERROR);
+    pub const GET_BOOLEAN_STATUS: Func = cs("fmi2GetBooleanStatus", STEP | TERMINATED | ERROR);
+    pub const GET_STRING_STATUS: Func = cs("fmi2GetStringStatus", STEP | TERMINATED | ERROR);
+}
+
+/// Where log messages go: the importer's logger in [`crate::fmi2`], a collector in tests.
+pub trait LogSink {
+    fn log(&self, status: Status, category: &str, message: &str);
+}
+
+/// Either system's core.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum AnyCore {
+    Alpha(Core<4>),
+    Beta(Core<6>),
+}
+
+macro_rules! dispatch {
+    ($core:expr, $c:ident => $body:expr) => {
+        match $core {
+            AnyCore::Alpha($c) => $body,
+            AnyCore::Beta($c) => $body,
+        }
+    };
+}
+
+impl AnyCore {
+    pub fn new(system: System, fmu_type: FmuType) -> Self {
+        match system {
+            System::Alpha => AnyCore::Alpha(Core::new(fmu_type)),
+            System::Beta => AnyCore::Beta(Core::new(fmu_type)),
+        }
+    }
+
+    pub fn system(&self) -> System {
+        match self {
+            AnyCore::Alpha(_) => System::Alpha,
+            AnyCore::Beta(_) => System::Beta,
+        }
+    }
+
+    pub fn state(&self) -> FmiState {
+        dispatch!(self, c => c.state)
+    }
+
+    fn set_state(&mut self, s: FmiState) {
+        dispatch!(self, c => c.state = s)
+    }
+
+    pub fn fmu_type(&self) -> FmuType {
+        dispatch!(self, c => c.fmu_type)
+    }
+
+    pub fn n_states(&self) -> usize {
+        self.system().n_states()
+    }
+}
+
+/// The ME event-update answer (`fmi2EventInfo`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventInfo {
+    pub new_discrete_states_needed: bool,
+    pub terminate_simulation: bool,
+    pub nominals_of_continuous_states_changed: bool,
+    pub values_of_continuous_states_changed: bool,
+    pub next_event_time_defined: bool,
+    pub next_event_time: f64,
+}
+
+/// `fmi2StatusKind`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StatusKind {
+    DoStepStatus,
+    PendingStatus,
+    LastSuccessfulTime,
+    Terminated,
+    Other(i32),
+}
+
+/// One FMU instance: the importer-facing data and the system's core.
+pub struct Instance {
+    pub name: String,
+    logging_on: bool,
+    /// Enabled log categories, in the order of [`variables::LOG_CATEGORIES`].
+    categories: [bool; variables::LOG_CATEGORIES.len()],
+    sink: Box<dyn LogSink>,
+    pub core: AnyCore,
+}
+
+/// Why fmi2Instantiate refused.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstantiateError(pub String);
+
+impl Instance {
+    /// fmi2Instantiate: picks the system by comparing `guid` with both models' GUIDs.
+    pub fn new(
+        name: &str,
+        fmu_type: FmuType,
+        guid: &str,
+        logging_on: bool,
+        sink: Box<dyn LogSink>,
+    ) -> Result<Self, (InstantiateError, Box<dyn LogSink>)> {
+        let system = [System::Alpha, System::Beta]
+            .into_iter()
+            .find(|&s| model_description::guid(s) == guid);
+        let Some(system) = system else {
+            let msg = format!(
+                "fmi2Instantiate: unknown GUID '{guid}'; this library provides \
+                 MotionStageAlpha {} and MotionStageBeta {}",
+                model_description::guid(System::Alpha),
+                model_description::guid(System::Beta)
+            );
+            return Err((InstantiateError(msg), sink));
+        };
+        Ok(Self {
+            name: name.to_string(),
+            logging_on,
+            categories: [true; variables::LOG_CATEGORIES.len()],
+            sink,
+            core: AnyCore::new(system, fmu_type),
+        })
+    }
+
+    pub fn system(&self) -> System {
+        self.core.system()
+    }
+
+    pub fn state(&self) -> FmiState {
+        self.core.state()
+    }
+
+    // ----- logging -------------------------------------------------------------------------
+
+    fn enabled(&self, category: usize) -> bool {
+        self.logging_on && self.categories[category]
+    }
+
+    /// Errors and warnings are logged even when logging is off: they explain a failed call.
+    pub fn log_error(&self, message: &str) {
+        self.sink.log(Status::Error, "logStatusError", message);
+    }
+
+    pub fn log_warning(&self, message: &str) {
+        self.sink.log(Status::Warning, "logStatusWarning", message);
+    }
+
+    fn log_call(&self, f: &Func) {
+        if self.enabled(2) {
+            self.sink.log(Status::Ok, "logCalls", f.name);
+        }
+    }
+
+    fn log_event(&self, message: &str) {
+        if self.enabled(3) {
+            self.sink.log(Status::Ok, "logEvents", message);
+        }
+    }
+
+    /// The call-sequence check. Not formatting anything unless it fails.
+    fn check(&self, f: &Func) -> Result<(), Status> {
+        let kind_ok = match self.core.fmu_type() {
+            FmuType::ModelExchange => f.me,
+            FmuType::CoSimulation => f.cs,
+        };
+        if !kind_ok {
+            self.log_error(&format!(
+                "{}: not available in a {:?} instance.",
+                f.name,
+                self.core.fmu_type()
+            ));
+            return Err(Status::Error);
+        }
+        if f.mask & self.state().bit() == 0 {
+            self.log_error(&format!(
+                "{}: Illegal call sequence (instance is in state {:?}).",
+                f.name,
+                self.state()
+            ));
+            return Err(Status::Error);
+        }
+        Ok(())
+    }
+
+    /// Runs `body` after the checks; a rejected call is logged as "<function>: <why>".
+    fn run(
+        &mut self,
+        f: &Func,
+        body: impl FnOnce(&mut AnyCore) -> Result<Option<String>, Rejected>,
+    ) -> Status {
+        self.log_call(f);
+        if let Err(s) = self.check(f) {
+            return s;
+        }
+        match body(&mut self.core) {
+            Ok(None) => Status::Ok,
+            Ok(Some(warning)) => {
+                self.log_warning(&format!("{}: {warning}", f.name));
+                Status::Warning
+            }
+            Err(why) => {
+                self.log_error(&format!("{}: {why}", f.name));
+                Status::Error
+            }
+        }
+    }
+
+    /// Marks the instance as failed after a panic inside a call.
+    pub fn poison(&mut self, function: &str, what: &str) {
+        self.core.set_state(FmiState::Error);
+        self.log_error(&format!("{function}: internal error ({what})"));
+    }
+
+    // ----- common functions ----------------------------------------------------------------
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
+        self.log_call(&func::SET_DEBUG_LOGGING);
+        let mut enabled = [categories.is_empty(); variables::LOG_CATEGORIES.len()];
+        for c in categories {
+            match variables::LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
+                Some(i) => enabled[i] = true,
+                None => {
+                    let known: Vec<&str> =
+                        variables::LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    self.log_error(&format!(
+                        "fmi2SetDebugLogging: unknown log category '{c}'; known are {}",
+                        known.join(", ")
+                    ));
+                    return Status::Error;
+                }
+            }
+        }
+        self.logging_on = on;
+        self.categories = enabled;
+        Status::Ok
+    }
+
+    pub fn setup_experiment(
+        &mut self,
+        tolerance: Option<f64>,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Status {
+        self.run(&func::SETUP_EXPERIMENT, |c| {
+            dispatch!(c, c => c.setup_experiment(tolerance, start, stop)).map(|_| None)
+        })
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        self.run(&func::ENTER_INITIALIZATION_MODE, |c| {
+            c.set_state(FmiState::InitializationMode);
+            Ok(None)
+        })
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        let s = self.run(
+            &func::EXIT_INITIALIZATION_MODE,
+            |c| dispatch!(c, c => c.exit_initialization()),
+        );
+        if s <= Status::Warning {
+            self.log_event("initialized");
+        }
+        s
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        self.run(&func::TERMINATE, |c| {
+            c.set_state(FmiState::Terminated);
+            Ok(None)
+        })
+    }
+
+    /// fmi2Reset: as freshly instantiated (default parameters, time 0), same system and type.
+    pub fn reset(&mut self) -> Status {
+        self.run(&func::RESET, |c| {
+            *c = AnyCore::new(c.system(), c.fmu_type());
+            Ok(None)
+        })
+    }
+
+    // ----- values --------------------------------------------------------------------------
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        self.run(&func::GET_REAL, |c| {
+            dispatch!(c, c => c.get_real(vrs, out)).map(|_| None)
+        })
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        self.run(&func::GET_INTEGER, |c| {
+            dispatch!(c, c => c.get_integer(vrs, out)).map(|_| None)
+        })
+    }
+
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        self.run(&func::GET_BOOLEAN, |c| {
+            dispatch!(c, c => c.get_boolean(vrs, out)).map(|_| None)
+        })
+    }
+
+    /// There are no String variables: any value reference is unknown.
+    pub fn get_string(&mut self, vrs: &[u32]) -> Status {
+        self.run(&func::GET_STRING, |_| no_strings(vrs))
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        self.run(
+            &func::SET_REAL,
+            |c| dispatch!(c, c => c.set_real(vrs, values)),
+        )
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        self.run(&func::SET_INTEGER, |c| {
+            dispatch!(c, c => c.set_integer(vrs, values)).map(|_| None)
+        })
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Status {
+        self.run(&func::SET_BOOLEAN, |c| {
+            dispatch!(c, c => c.set_boolean(vrs, values)).map(|_| None)
+        })
+    }
+
+    pub fn set_string(&mut self, vrs: &[u32]) -> Status {
+        self.run(&func::SET_STRING, |_| no_strings(vrs))
+    }
+
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Status {
+        self.run(&func::GET_DIRECTIONAL_DERIVATIVE, |c| {
+            dispatch!(c, c => c.directional_derivative(unknowns, knowns, dv_known, dv_unknown))
+                .map(|_| None)
+        })
+    }
+
+    // ----- FMU state -----------------------------------------------------------------------
+
+    pub fn get_fmu_state(
+        &mut self,
+        into: Option<&mut fmu_state::FmuState>,
+    ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
+        self.log_call(&func::GET_FMU_STATE);
+        self.check(&func::GET_FMU_STATE)?;
+        match into {
+            Some(s) => {
+                s.core = self.core.clone();
+                Ok(None)
+            }
+            None => Ok(Some(Box::new(fmu_state::FmuState::new(self.core.clone())))),
+        }
+    }
+
+    pub fn set_fmu_state(&mut self, state: &fmu_state::FmuState) -> Status {
+        self.run(&func::SET_FMU_STATE, |c| {
+            state.check_fits(c)?;
+            *c = state.core.clone();
+            Ok(None)
+        })
+    }
+
+    pub fn check_call(&self, f: &Func) -> Status {
+        self.log_call(f);
+        match self.check(f) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
+    pub fn serialize_state(&self, state: &fmu_state::FmuState) -> Vec<u8> {
+        fmu_state::serialize(&state.core)
+    }
+
+    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<Box<fmu_state::FmuState>, Status> {
+        self.log_call(&func::DESERIALIZE_FMU_STATE);
+        self.check(&func::DESERIALIZE_FMU_STATE)?;
+        match fmu_state::deserialize(bytes, self.system(), self.core.fmu_type()) {
+            Ok(core) => Ok(Box::new(fmu_state::FmuState::new(core))),
+            Err(why) => {
+                self.log_error(&format!("fmi2DeSerializeFMUstate: {why}"));
+                Err(Status::Error)
+            }
+        }
+    }
+
+    // ----- Co-Simulation -------------------------------------------------------------------
+
+    pub fn do_step(&mut self, tc: f64, h: f64) -> Status {
+        self.run(&func::DO_STEP, |c| {
+            dispatch!(c, c => c.do_step(tc, h)).map(|_| None)
+        })
+    }
+
+    pub fn set_real_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Status {
+        self.run(&func::SET_REAL_INPUT_DERIVATIVES, |c| {
+            dispatch!(c, c => c.set_input_derivatives(vrs, orders, values)).map(|_| None)
+        })
+    }
+
+    pub fn get_real_output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        orders: &[i32],
+        out: &mut [f64],
+    ) -> Status {
+        self.run(&func::GET_REAL_OUTPUT_DERIVATIVES, |c| {
+            dispatch!(c, c => c.get_output_derivatives(vrs, orders, out)).map(|_| None)
+        })
+    }
+
+    pub fn cancel_step(&mut self) -> Status {
+        self.run(&func::CANCEL_STEP, |_| Ok(None))
+    }
+
+    /// fmi2GetStatus / GetRealStatus / GetIntegerStatus / GetBooleanStatus / GetStringStatus.
+    pub fn get_status(&mut self, f: &Func, kind: StatusKind) -> Result<StatusValue, Status> {
+        self.log_call(f);
+        self.check(f)?;
+        let last = dispatch!(&self.core, c => c.last_successful_time);
+        let failed = self.state() == FmiState::Error;
+        let v = match (f.name, kind) {
+            ("fmi2GetStatus", StatusKind::DoStepStatus) => Some(StatusValue::Status(if failed {
+                Status::Error
+            } else {
+                Status::Ok
+            })),
+            ("fmi2GetRealStatus", StatusKind::LastSuccessfulTime) => Some(StatusValue::Real(last)),
+            ("fmi2GetBooleanStatus", StatusKind::Terminated) => Some(StatusValue::Boolean(false)),
+            _ => None,
+        };
+        v.ok_or_else(|| {
+            self.log_error(&format!(
+                "{}: status kind {kind:?} is not provided (doStep is synchronous)",
+                f.name
+            ));
+            Status::Discard
+        })
+    }
+
+    // ----- Model Exchange ------------------------------------------------------------------
+
+    pub fn enter_event_mode(&mut self) -> Status {
+        self.run(&func::ENTER_EVENT_MODE, |c| {
+            c.set_state(FmiState::EventMode);
+            Ok(None)
+        })
+    }
+
+    pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status {
+        self.run(&func::NEW_DISCRETE_STATES, |_| {
+            *info = EventInfo::default();
+            Ok(None)
+        })
+    }
+
+    pub fn enter_continuous_time_mode(&mut self) -> Status {
+        self.run(&func::ENTER_CONTINUOUS_TIME_MODE, |c| {
+            c.set_state(FmiState::ContinuousTimeMode);
+            Ok(None)
+        })
+    }
+
+    /// No events: never asks for event mode or termination.
+    pub fn completed_integrator_step(&mut self) -> Status {
+        self.run(&func::COMPLETED_INTEGRATOR_STEP, |_| Ok(None))
+    }
+
+    pub fn set_time(&mut self, t: f64) -> Status {
+        self.run(&func::SET_TIME, |c| {
+            dispatch!(c, c => c.set_time(t)).map(|_| None)
+        })
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
+        self.run(&func::SET_CONTINUOUS_STATES, |c| {
+            dispatch!(c, c => c.set_continuous_states(x)).map(|_| None)
+        })
+    }
+
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
+        self.run(&func::GET_CONTINUOUS_STATES, |c| {
+            dispatch!(c, c => c.get_continuous_states(out)).map(|_| None)
+        })
+    }
+
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
+        self.run(&func::GET_DERIVATIVES, |c| {
+            dispatch!(c, c => c.get_derivatives(out)).map(|_| None)
+        })
+    }
+
+    pub fn get_nominals(&mut self, out: &mut [f64]) -> Status {
+        self.run(&func::GET_NOMINALS, |c| {
+            dispatch!(c, c => c.get_nominals(out)).map(|_| None)
+        })
+    }
+
+    pub fn get_event_indicators(&mut self, n: usize) -> Status {
+        self.run(&func::GET_EVENT_INDICATORS, |_| {
+            if n == 0 {
+                Ok(None)
+            } else {
+                Err(format!("ni = {n}: this model has 0 event indicators"))
+            }
+        })
+    }
+}
+
+/// A value returned by the fmi2Get*Status functions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StatusValue {
+    Status(Status),
+    Real(f64),
+    Boolean(bool),
+}
+
+fn no_strings(vrs: &[u32]) -> Result<Option<String>, Rejected> {
+    match vrs.first() {
+        None => Ok(None),
+        Some(vr) => Err(format!(
+            "unknown String valueReference {vr}: this model has no String variables"
+        )),
+    }
+}

@@ -1,0 +1,778 @@
+//! The one table of FMU variables. It drives `fmi2Get*`/`fmi2Set*` at run time and the generated
+//! `modelDescription/*.xml`; value references are explicit constants, never derived from order.
+//!
+//! Start values are not written here: the XML reads them from a freshly instantiated model, so
+//! the defaults live only in [`crate::model::Params`], [`crate::model::Options`] and the instance.
+
+use crate::model::System;
+use crate::solver::Method;
+
+/// Base type of a variable as FMI 2.0 names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    Boolean,
+    /// An enumeration with its `TypeDefinitions` entry (accessed through `fmi2Get/SetInteger`).
+    Enumeration(EnumType),
+}
+
+/// The enumerations of `TypeDefinitions`; items are numbered from 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnumType {
+    ReferenceSource,
+    /// Items are [`Method::ALL`] named by [`Method::name`], so a renamed method changes the
+    /// XML (and with it the GUID).
+    Solver,
+}
+
+impl EnumType {
+    pub const ALL: [EnumType; 2] = [EnumType::ReferenceSource, EnumType::Solver];
+
+    pub fn type_name(self) -> &'static str {
+        match self {
+            EnumType::ReferenceSource => "ReferenceSource",
+            EnumType::Solver => "SolverMethod",
+        }
+    }
+
+    pub fn description(self) -> &'static str {
+        match self {
+            EnumType::ReferenceSource => "where the reference trajectory comes from",
+            EnumType::Solver => "internal integrator used in Co-Simulation",
+        }
+    }
+
+    /// `(name, description)` per item, in value order 1, 2, ...
+    pub fn items(self) -> Vec<(&'static str, &'static str)> {
+        match self {
+            EnumType::ReferenceSource => vec![
+                ("internal_ramp", "r = v_r t"),
+                ("external", "r, r_dot, r_ddot from the inputs"),
+            ],
+            EnumType::Solver => Method::ALL
+                .iter()
+                .map(|m| (m.name(), m.description()))
+                .collect(),
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Tunable,
+    Continuous,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Initial {
+    Exact,
+    Calculated,
+}
+
+/// A continuous state, by meaning; its position in the state vector depends on the system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateVar {
+    Qt,
+    Vt,
+    Qb,
+    Vb,
+    Z,
+    Eint,
+}
+
+impl StateVar {
+    /// Index in the state vector of `system` (alpha `[q_t, v_t, z, e_int]`, beta
+    /// `[q_t, q_b, v_t, v_b, z, e_int]`), `None` for the bearing states of alpha.
+    pub const fn index(self, system: System) -> Option<usize> {
+        match system {
+            System::Alpha => match self {
+                StateVar::Qt => Some(0),
+                StateVar::Vt => Some(1),
+                StateVar::Z => Some(2),
+                StateVar::Eint => Some(3),
+                StateVar::Qb | StateVar::Vb => None,
+            },
+            System::Beta => Some(match self {
+                StateVar::Qt => 0,
+                StateVar::Qb => 1,
+                StateVar::Vt => 2,
+                StateVar::Vb => 3,
+                StateVar::Z => 4,
+                StateVar::Eint => 5,
+            }),
+        }
+    }
+}
+
+/// The non-state outputs, in the order of [`crate::model::Outputs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OutputVar {
+    RRef,
+    E,
+    EDot,
+    EB,
+    FFriction,
+    FFi,
+    FControl,
+}
+
+impl OutputVar {
+    pub const COUNT: usize = 7;
+
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// Where a variable's value lives in the instance.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    /// A real parameter of [`crate::model::Params`], by the variable's name.
+    Param,
+    RelTol,
+    MaxStep,
+    ReferenceSource,
+    Solver,
+    UseInternalController,
+    UseFeedforward,
+    /// `[r, r_dot, r_ddot, F_ext]` index.
+    Input(usize),
+    State(StateVar),
+    Derivative(StateVar),
+    Output(OutputVar),
+    LambdaMax,
+    LinearlyStable,
+}
+
+/// One scalar variable of the FMU.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Variable {
+    pub name: &'static str,
+    pub vr: u32,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub variability: Variability,
+    pub initial: Option<Initial>,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    /// Upper bound for the XML; lower bounds of real parameters come from
+    /// [`crate::model::PARAM_BOUNDS`] (see [`Variable::min`]).
+    pub max: Option<f64>,
+    pub min_override: Option<f64>,
+    pub description: &'static str,
+    /// Only System beta has it (bearing, isolator).
+    pub beta_only: bool,
+    pub slot: Slot,
+}
+
+impl Variable {
+    pub fn in_system(&self, system: System) -> bool {
+        !self.beta_only || system == System::Beta
+    }
+
+    /// Whether the XML gives a start value (FMI 2.0: exact/approx variables and inputs).
+    pub fn has_start(&self) -> bool {
+        self.causality == Causality::Input || self.initial == Some(Initial::Exact)
+    }
+
+    /// Lower bound for the XML: `0` for parameters that must be `> 0` or `>= 0` (strictness is
+    /// checked at run time by [`crate::model::Params::validate`]).
+    pub fn min(&self) -> Option<f64> {
+        if self.min_override.is_some() {
+            return self.min_override;
+        }
+        if self.slot != Slot::Param {
+            return None;
+        }
+        crate::model::PARAM_BOUNDS
+            .iter()
+            .find(|(n, _)| *n == self.name)
+            .and_then(|(_, b)| match b {
+                crate::model::Bound::Positive | crate::model::Bound::NonNegative => Some(0.0),
+                crate::model::Bound::Any => None,
+            })
+    }
+
+    pub fn is_state(&self) -> bool {
+        matches!(self.slot, Slot::State(_))
+    }
+}
+
+const BASE: Variable = Variable {
+    name: "",
+    vr: 0,
+    kind: Kind::Real,
+    causality: Causality::Parameter,
+    variability: Variability::Fixed,
+    initial: Some(Initial::Exact),
+    unit: None,
+    display_unit: None,
+    max: None,
+    min_override: None,
+    description: "",
+    beta_only: false,
+    slot: Slot::Param,
+};
+
+const fn param(
+    name: &'static str,
+    vr: u32,
+    unit: &'static str,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        unit: Some(unit),
+        description,
+        ..BASE
+    }
+}
+
+const fn tunable(
+    name: &'static str,
+    vr: u32,
+    unit: &'static str,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        variability: Variability::Tunable,
+        ..param(name, vr, unit, description)
+    }
+}
+
+const fn input(
+    name: &'static str,
+    vr: u32,
+    index: usize,
+    unit: &'static str,
+    display: Option<&'static str>,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        initial: None,
+        unit: Some(unit),
+        display_unit: display,
+        description,
+        slot: Slot::Input(index),
+        ..BASE
+    }
+}
+
+const fn state(
+    name: &'static str,
+    vr: u32,
+    s: StateVar,
+    unit: &'static str,
+    display: Option<&'static str>,
+    beta_only: bool,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Exact),
+        unit: Some(unit),
+        display_unit: display,
+        description,
+        beta_only,
+        slot: Slot::State(s),
+        ..BASE
+    }
+}
+
+const fn derivative(
+    name: &'static str,
+    vr: u32,
+    s: StateVar,
+    unit: &'static str,
+    beta_only: bool,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        unit: Some(unit),
+        description,
+        beta_only,
+        slot: Slot::Derivative(s),
+        ..BASE
+    }
+}
+
+const fn output(
+    name: &'static str,
+    vr: u32,
+    o: OutputVar,
+    unit: &'static str,
+    display: Option<&'static str>,
+    beta_only: bool,
+    description: &'static str,
+) -> Variable {
+    Variable {
+        name,
+        vr,
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        unit: Some(unit),
+        display_unit: display,
+        description,
+        beta_only,
+        slot: Slot::Output(o),
+        ..BASE
+    }
+}
+
+// Value references. Stable: importers and scripts may store them.
+pub const VR_M_T: u32 = 1;
+pub const VR_M_B: u32 = 2;
+pub const VR_F_S: u32 = 3;
+pub const VR_F_C: u32 = 4;
+pub const VR_V_S: u32 = 5;
+pub const VR_SIGMA_0: u32 = 6;
+pub const VR_SIGMA_1: u32 = 7;
+pub const VR_SIGMA_2: u32 = 8;
+pub const VR_K_FI: u32 = 9;
+pub const VR_C_FI: u32 = 10;
+pub const VR_K_P: u32 = 11;
+pub const VR_K_I: u32 = 12;
+pub const VR_K_D: u32 = 13;
+pub const VR_V_R: u32 = 14;
+pub const VR_REFERENCE_SOURCE: u32 = 15;
+pub const VR_USE_INTERNAL_CONTROLLER: u32 = 16;
+pub const VR_USE_FEEDFORWARD: u32 = 17;
+pub const VR_SOLVER: u32 = 18;
+pub const VR_REL_TOL: u32 = 19;
+pub const VR_MAX_STEP: u32 = 20;
+pub const VR_R: u32 = 21;
+pub const VR_R_DOT: u32 = 22;
+pub const VR_R_DDOT: u32 = 23;
+pub const VR_F_EXT: u32 = 24;
+pub const VR_Q_T: u32 = 31;
+pub const VR_V_T: u32 = 32;
+pub const VR_Q_B: u32 = 33;
+pub const VR_V_B: u32 = 34;
+pub const VR_Z: u32 = 35;
+pub const VR_E_INT: u32 = 36;
+pub const VR_DER_Q_T: u32 = 41;
+pub const VR_DER_V_T: u32 = 42;
+pub const VR_DER_Q_B: u32 = 43;
+pub const VR_DER_V_B: u32 = 44;
+pub const VR_DER_Z: u32 = 45;
+pub const VR_DER_E_INT: u32 = 46;
+pub const VR_R_REF: u32 = 51;
+pub const VR_E: u32 = 52;
+pub const VR_E_DOT: u32 = 53;
+pub const VR_E_B: u32 = 54;
+pub const VR_F_FRICTION: u32 = 55;
+pub const VR_F_FI: u32 = 56;
+pub const VR_F_CONTROL: u32 = 57;
+pub const VR_LAMBDA_MAX: u32 = 61;
+pub const VR_LINEARLY_STABLE: u32 = 62;
+
+/// Every variable of both systems, in the order of the XML's `ModelVariables`.
+pub static VARIABLES: [Variable; 45] = [
+    param("m_t", VR_M_T, "kg", "table mass"),
+    Variable {
+        description: "bearing mass (alpha moves m_t + m_b as one body)",
+        ..param("m_b", VR_M_B, "kg", "")
+    },
+    param("f_S", VR_F_S, "N", "static friction force (f_S >= f_C)"),
+    param("f_C", VR_F_C, "N", "Coulomb friction force"),
+    param("v_s", VR_V_S, "m/s", "Stribeck velocity"),
+    param("sigma_0", VR_SIGMA_0, "N/m", "bristle stiffness"),
+    param("sigma_1", VR_SIGMA_1, "N.s/m", "bristle micro-damping"),
+    param(
+        "sigma_2",
+        VR_SIGMA_2,
+        "N.s/m",
+        "viscous friction coefficient",
+    ),
+    Variable {
+        beta_only: true,
+        ..param("k_FI", VR_K_FI, "N/m", "friction isolator stiffness")
+    },
+    Variable {
+        beta_only: true,
+        ..param("c_FI", VR_C_FI, "N.s/m", "friction isolator damping")
+    },
+    tunable("k_p", VR_K_P, "N/m", "proportional gain"),
+    tunable("k_i", VR_K_I, "N/(m.s)", "integral gain"),
+    tunable("k_d", VR_K_D, "N.s/m", "derivative gain"),
+    Variable {
+        display_unit: Some("mm/s"),
+        ..param(
+            "v_r",
+            VR_V_R,
+            "m/s",
+            "velocity of the internal ramp reference; operating point of the linear analysis",
+        )
+    },
+    Variable {
+        name: "reference_source",
+        vr: VR_REFERENCE_SOURCE,
+        kind: Kind::Enumeration(EnumType::ReferenceSource),
+        description: "internal_ramp: r = v_r t; external: inputs r, r_dot, r_ddot",
+        slot: Slot::ReferenceSource,
+        ..BASE
+    },
+    Variable {
+        name: "use_internal_controller",
+        vr: VR_USE_INTERNAL_CONTROLLER,
+        kind: Kind::Boolean,
+        description: "false: plant only, F_ext is the whole actuator force",
+        slot: Slot::UseInternalController,
+        ..BASE
+    },
+    Variable {
+        name: "use_feedforward",
+        vr: VR_USE_FEEDFORWARD,
+        kind: Kind::Boolean,
+        description: "adds the feedforward force (m_t + m_b) r_ddot",
+        slot: Slot::UseFeedforward,
+        ..BASE
+    },
+    Variable {
+        name: "solver",
+        vr: VR_SOLVER,
+        kind: Kind::Enumeration(EnumType::Solver),
+        description: "internal integrator (Co-Simulation)",
+        slot: Slot::Solver,
+        ..BASE
+    },
+    Variable {
+        name: "rel_tol",
+        vr: VR_REL_TOL,
+        min_override: Some(1e-12),
+        max: Some(0.1),
+        description: "relative tolerance of the internal integrator (Co-Simulation); \
+                      absolute tolerance = rel_tol * nominal",
+        slot: Slot::RelTol,
+        ..BASE
+    },
+    Variable {
+        name: "max_step",
+        vr: VR_MAX_STEP,
+        unit: Some("s"),
+        min_override: Some(0.0),
+        description: "largest internal step of the integrator (Co-Simulation); 0: no limit",
+        slot: Slot::MaxStep,
+        ..BASE
+    },
+    input("r", VR_R, 0, "m", Some("mm"), "external reference position"),
+    input(
+        "r_dot",
+        VR_R_DOT,
+        1,
+        "m/s",
+        Some("mm/s"),
+        "external reference velocity",
+    ),
+    input(
+        "r_ddot",
+        VR_R_DDOT,
+        2,
+        "m/s2",
+        None,
+        "external reference acceleration",
+    ),
+    input(
+        "F_ext",
+        VR_F_EXT,
+        3,
+        "N",
+        None,
+        "external force on the table",
+    ),
+    state(
+        "q_t",
+        VR_Q_T,
+        StateVar::Qt,
+        "m",
+        Some("mm"),
+        false,
+        "table position",
+    ),
+    state(
+        "v_t",
+        VR_V_T,
+        StateVar::Vt,
+        "m/s",
+        Some("mm/s"),
+        false,
+        "table velocity",
+    ),
+    state(
+        "q_b",
+        VR_Q_B,
+        StateVar::Qb,
+        "m",
+        Some("mm"),
+        true,
+        "bearing position",
+    ),
+    state(
+        "v_b",
+        VR_V_B,
+        StateVar::Vb,
+        "m/s",
+        Some("mm/s"),
+        true,
+        "bearing velocity",
+    ),
+    state(
+        "z",
+        VR_Z,
+        StateVar::Z,
+        "m",
+        Some("um"),
+        false,
+        "LuGre bristle deflection",
+    ),
+    state(
+        "e_int",
+        VR_E_INT,
+        StateVar::Eint,
+        "m.s",
+        None,
+        false,
+        "integral of the tracking error q_t - r",
+    ),
+    derivative(
+        "der(q_t)",
+        VR_DER_Q_T,
+        StateVar::Qt,
+        "m/s",
+        false,
+        "derivative of q_t",
+    ),
+    derivative(
+        "der(v_t)",
+        VR_DER_V_T,
+        StateVar::Vt,
+        "m/s2",
+        false,
+        "derivative of v_t",
+    ),
+    derivative(
+        "der(q_b)",
+        VR_DER_Q_B,
+        StateVar::Qb,
+        "m/s",
+        true,
+        "derivative of q_b",
+    ),
+    derivative(
+        "der(v_b)",
+        VR_DER_V_B,
+        StateVar::Vb,
+        "m/s2",
+        true,
+        "derivative of v_b",
+    ),
+    derivative(
+        "der(z)",
+        VR_DER_Z,
+        StateVar::Z,
+        "m/s",
+        false,
+        "derivative of z",
+    ),
+    derivative(
+        "der(e_int)",
+        VR_DER_E_INT,
+        StateVar::Eint,
+        "m",
+        false,
+        "derivative of e_int",
+    ),
+    output(
+        "r_ref",
+        VR_R_REF,
+        OutputVar::RRef,
+        "m",
+        Some("mm"),
+        false,
+        "reference in use",
+    ),
+    output(
+        "e",
+        VR_E,
+        OutputVar::E,
+        "m",
+        Some("um"),
+        false,
+        "tracking error q_t - r",
+    ),
+    output(
+        "e_dot",
+        VR_E_DOT,
+        OutputVar::EDot,
+        "m/s",
+        Some("mm/s"),
+        false,
+        "velocity error v_t - r_dot",
+    ),
+    output(
+        "e_b",
+        VR_E_B,
+        OutputVar::EB,
+        "m",
+        Some("um"),
+        true,
+        "bearing tracking error q_b - r",
+    ),
+    output(
+        "F_friction",
+        VR_F_FRICTION,
+        OutputVar::FFriction,
+        "N",
+        None,
+        false,
+        "LuGre friction force on the sliding body",
+    ),
+    output(
+        "F_FI",
+        VR_F_FI,
+        OutputVar::FFi,
+        "N",
+        None,
+        true,
+        "isolator force on the table",
+    ),
+    output(
+        "F_control",
+        VR_F_CONTROL,
+        OutputVar::FControl,
+        "N",
+        None,
+        false,
+        "force of the internal controller (PID + feedforward)",
+    ),
+    Variable {
+        name: "lambda_max",
+        vr: VR_LAMBDA_MAX,
+        causality: Causality::CalculatedParameter,
+        variability: Variability::Tunable,
+        initial: Some(Initial::Calculated),
+        unit: Some("1/s"),
+        description: "largest real part of the eigenvalues at the slipping equilibrium \
+                      (v_r, current gains); NaN when v_r = 0 (no slipping equilibrium)",
+        slot: Slot::LambdaMax,
+        ..BASE
+    },
+    Variable {
+        name: "linearly_stable",
+        vr: VR_LINEARLY_STABLE,
+        kind: Kind::Boolean,
+        causality: Causality::CalculatedParameter,
+        variability: Variability::Tunable,
+        initial: Some(Initial::Calculated),
+        description: "lambda_max < 0",
+        slot: Slot::LinearlyStable,
+        ..BASE
+    },
+];
+
+const LOOKUP_LEN: usize = 64;
+
+/// `vr -> position in VARIABLES` (255: none), built at compile time.
+static LOOKUP: [u8; LOOKUP_LEN] = {
+    let mut t = [u8::MAX; LOOKUP_LEN];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        let vr = VARIABLES[i].vr as usize;
+        assert!(
+            vr < LOOKUP_LEN && t[vr] == u8::MAX,
+            "value references must be unique"
+        );
+        t[vr] = i as u8;
+        i += 1;
+    }
+    t
+};
+
+/// The variable with value reference `vr` in `system`.
+#[inline]
+pub fn find(system: System, vr: u32) -> Option<&'static Variable> {
+    let i = *LOOKUP.get(vr as usize)?;
+    let v = VARIABLES.get(i as usize)?;
+    v.in_system(system).then_some(v)
+}
+
+/// The variables of `system`, in XML order (the 1-based position is the ModelStructure index).
+pub fn of_system(system: System) -> impl Iterator<Item = &'static Variable> {
+    VARIABLES.iter().filter(move |v| v.in_system(system))
+}
+
+/// Names used by both the runtime and the XML for the log categories.
+pub const LOG_CATEGORIES: [(&str, &str); 4] = [
+    (
+        "logStatusError",
+        "errors: invalid calls, values, failed steps",
+    ),
+    (
+        "logStatusWarning",
+        "warnings, e.g. no slipping equilibrium for the stability analysis",
+    ),
+    ("logCalls", "every FMI function call"),
+    (
+        "logEvents",
+        "initialization, parameter retuning and state restoration",
+    ),
+];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{Alpha, Beta, StageModel};
+
+    #[test]
+    fn state_indices_match_state_names() {
+        for v in VARIABLES.iter() {
+            if let Slot::State(s) = v.slot {
+                for (sys, names) in [
+                    (System::Alpha, &Alpha::STATE_NAMES[..]),
+                    (System::Beta, &Beta::STATE_NAMES[..]),
+                ] {
+                    match s.index(sys) {
+                        Some(i) => assert_eq!(names[i], v.name),
+                        None => assert!(v.beta_only && sys == System::Alpha),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lookup_finds_every_variable_and_only_in_its_systems() {
+        for v in VARIABLES.iter() {
+            assert_eq!(find(System::Beta, v.vr), Some(v));
+            assert_eq!(find(System::Alpha, v.vr).is_some(), !v.beta_only);
+        }
+        assert!(find(System::Beta, 0).is_none());
+        assert!(find(System::Beta, 63).is_none());
+        assert!(find(System::Beta, u32::MAX).is_none());
+    }
+}
