@@ -292,7 +292,7 @@ where
                     let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
                     if !(lo..=hi).contains(&value) {
                         return Err(format!(
-                            "{} = {value}: allowed is {lo} <= rel_tol <= {hi}",
+                            "{} = {value}: allowed is {lo:e} <= rel_tol <= {hi}",
                             describe(v)
                         ));
                     }
@@ -519,6 +519,8 @@ where
                 ));
             }
         }
+        // The importer's clock is the reference: inputs set for this step start at `tc`.
+        self.time = tc;
         if self.dirty {
             self.sync_input_signal();
             self.integrator.invalidate();

@@ -1,0 +1,105 @@
+//! A logger that records messages, for Rust importers of the C interface (tests, benchmarks).
+
+use std::ffi::CStr;
+use std::ptr;
+use std::sync::Mutex;
+
+use super::types::*;
+
+/// One log call as the importer saw it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogRecord {
+    /// The componentEnvironment passed back by the FMU.
+    pub env: usize,
+    pub instance: String,
+    pub status: fmi2Status,
+    pub category: String,
+    /// The message with `%%` turned back into `%`.
+    pub message: String,
+    /// The format string as received.
+    pub raw: String,
+}
+
+/// Collects log calls; its address is the componentEnvironment of [`LogRecorder::callbacks`].
+#[derive(Debug, Default)]
+pub struct LogRecorder {
+    records: Mutex<Vec<LogRecord>>,
+}
+
+fn text(p: fmi2String) -> String {
+    if p.is_null() {
+        return String::new();
+    }
+    // SAFETY: the FMU passes NUL-terminated strings.
+    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+}
+
+extern "C" fn record(
+    env: fmi2ComponentEnvironment,
+    instance: fmi2String,
+    status: fmi2Status,
+    category: fmi2String,
+    message: fmi2String,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the address of a live LogRecorder (see `callbacks`).
+    let rec = unsafe { &*(env as *const LogRecorder) };
+    let raw = text(message);
+    let entry = LogRecord {
+        env: env as usize,
+        instance: text(instance),
+        status,
+        category: text(category),
+        message: raw.replace("%%", "%"),
+        raw,
+    };
+    if let Ok(mut r) = rec.records.lock() {
+        r.push(entry);
+    }
+}
+
+impl LogRecorder {
+    pub fn new() -> Box<Self> {
+        Box::default()
+    }
+
+    /// Callbacks whose componentEnvironment is this recorder; it must outlive the instances.
+    pub fn callbacks(&self) -> fmi2CallbackFunctions {
+        fmi2CallbackFunctions {
+            logger: variadic_logger(record),
+            allocateMemory: None,
+            freeMemory: None,
+            stepFinished: None,
+            componentEnvironment: self as *const Self as *mut std::ffi::c_void,
+        }
+    }
+
+    /// The address that log calls must carry as their environment.
+    pub fn env(&self) -> usize {
+        self as *const Self as usize
+    }
+
+    pub fn take(&self) -> Vec<LogRecord> {
+        self.records
+            .lock()
+            .map(|mut r| std::mem::take(&mut *r))
+            .unwrap_or_default()
+    }
+
+    pub fn records(&self) -> Vec<LogRecord> {
+        self.records.lock().map(|r| r.clone()).unwrap_or_default()
+    }
+}
+
+/// Callbacks with no logger at all (allowed by importers that do not log).
+pub fn silent_callbacks() -> fmi2CallbackFunctions {
+    fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: ptr::null_mut(),
+    }
+}
