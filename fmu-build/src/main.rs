@@ -174,3 +174,46 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("fmu-build-test-{}", std::process::id()));
+        fs::create_dir_all(&d).unwrap();
+        d.join(name)
+    }
+
+    #[test]
+    fn a_written_fmu_passes_the_layout_check() {
+        let xml = model_description_xml(System::Alpha);
+        let p = tmp("ok.fmu");
+        write_fmu(&p, System::Alpha, &xml, b"lib", "linux64", "so").unwrap();
+        check_fmu(&p, System::Alpha, &xml, "linux64", "so").unwrap();
+    }
+
+    #[test]
+    fn wrong_layouts_are_reported() {
+        let xml = model_description_xml(System::Beta);
+        let p = tmp("beta.fmu");
+        write_fmu(&p, System::Beta, &xml, b"lib", "linux64", "so").unwrap();
+        // Checked as the other model, platform or description: each is an error.
+        let e = check_fmu(
+            &p,
+            System::Alpha,
+            &model_description_xml(System::Alpha),
+            "linux64",
+            "so",
+        );
+        assert!(e.unwrap_err().contains("MotionStageAlpha.so"));
+        assert!(check_fmu(&p, System::Beta, &xml, "win64", "dll").is_err());
+        let e = check_fmu(&p, System::Beta, "<x/>", "linux64", "so").unwrap_err();
+        assert!(e.contains("differs"));
+        let junk = tmp("junk.fmu");
+        fs::write(&junk, b"not a zip").unwrap();
+        assert!(check_fmu(&junk, System::Beta, &xml, "linux64", "so")
+            .unwrap_err()
+            .contains("not a zip"));
+    }
+}
