@@ -98,9 +98,12 @@ where
     let stage = Stage::<N>::new(Params::default(), Options::default());
     let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::zeros());
+    // The FMU's clock adds up the step sizes.
+    let mut t = 0.0;
     (0..steps)
-        .map(|k| {
-            integ.integrate_to(&stage, k as f64 * h + h).unwrap();
+        .map(|_| {
+            t += h;
+            integ.integrate_to(&stage, t).unwrap();
             integ.state()
         })
         .collect()
@@ -141,7 +144,7 @@ fn outputs_follow_their_definitions() {
     for k in 0..200 {
         assert_eq!(f.step(k as f64 * h, h), OK);
     }
-    let t = 200.0 * h;
+    let t = (0..200).fold(0.0, |t, _| t + h);
     let [q_t, q_b, v_t, v_b] = [
         f.real(VR_Q_T),
         f.real(VR_Q_B),
@@ -262,8 +265,8 @@ fn input_interpolation_with_input_derivatives() {
     let f = Fmu::cs(System::Alpha);
     assert_eq!(f.set_integer(VR_REFERENCE_SOURCE, 2), OK);
     f.init();
+    let mut t = 0.0;
     for k in 0..n {
-        let t = k as f64 * h;
         let value = Inputs {
             r: a * t * t / 2.0,
             r_dot: a * t,
@@ -305,6 +308,7 @@ fn input_interpolation_with_input_derivatives() {
         assert_eq!(f.step(t, h), OK);
         let x = f.reals(&state_vrs(System::Alpha));
         assert_eq!(x.as_slice(), integ.state().as_slice(), "step {k}");
+        t += h;
     }
     // Held inputs are a staircase; interpolated ones follow the reference within each step.
     // The truth is the same run with 100 times finer held steps (staircase error / 100).

@@ -213,3 +213,23 @@ fn instances_are_independent_across_threads() {
         assert_eq!(r, sequential[i]);
     }
 }
+
+/// The continuation depends on the state and the step sizes only, not on how the importer
+/// rounds its communication points (they must agree within the tolerance).
+#[test]
+fn continuation_is_independent_of_communication_point_rounding() {
+    let f = Fmu::cs(System::Beta);
+    f.init();
+    let mut t = 0.0;
+    for _ in 0..300 {
+        assert_eq!(f.step(t, 1e-3), OK);
+        t += 1e-3;
+    }
+    assert_ne!(t, 0.3, "accumulated time differs from 0.3 in the last bits");
+    let mut st: fmi2FMUstate = ptr::null_mut();
+    assert_eq!(fmi2GetFMUstate(f.c, &mut st), OK);
+    let accumulated = run(&f, t, 100, 1e-3);
+    assert_eq!(fmi2SetFMUstate(f.c, st), OK);
+    assert_eq!(run(&f, 0.3, 100, 1e-3), accumulated);
+    assert_eq!(fmi2FreeFMUstate(f.c, &mut st), OK);
+}

@@ -511,7 +511,9 @@ where
                 self.time
             ));
         }
-        let t_end = tc + h;
+        // The step starts at the FMU's own time (equal to `tc` within the tolerance), so a
+        // restored state continues identically whatever rounding the importer's clock has.
+        let t_end = self.time + h;
         if let Some(stop) = self.stop_time {
             if t_end > stop + TIME_RTOL * stop.abs().max(h) {
                 return Err(format!(
@@ -519,8 +521,6 @@ where
                 ));
             }
         }
-        // The importer's clock is the reference: inputs set for this step start at `tc`.
-        self.time = tc;
         if self.dirty {
             self.sync_input_signal();
             self.integrator.invalidate();
