@@ -23,7 +23,7 @@ const TIME_RTOL: f64 = 1e-9;
 
 /// Everything that makes up the instance's state; cloned for `fmi2GetFMUstate` and serialized
 /// for `fmi2SerializeFMUstate`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 pub struct Core<const N: usize> {
     pub fmu_type: FmuType,
     pub state: FmiState,

@@ -14,7 +14,7 @@ const HEADER: usize = 8 + 4 + 1 + 1 + 2 + 8;
 const TAG: u64 = 0x4d53_5441_4745_5354;
 
 /// What an `fmi2FMUstate` pointer points to.
-#[derive(Clone, Debug)]
+#[derive(Clone)]
 pub struct FmuState {
     /// Checked before use, to reject pointers that are not ours.
     tag: u64,

@@ -157,7 +157,7 @@ pub trait LogSink {
 }
 
 /// Either system's core.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 pub enum AnyCore {
     Alpha(Core<4>),
     Beta(Core<6>),
