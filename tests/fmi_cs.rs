@@ -356,63 +356,63 @@ fn input_interpolation_with_input_derivatives() {
     );
 }
 
+/// Output derivatives against central differences of the outputs along the trajectory,
+/// evaluated through a Model Exchange instance at `(t +- d, x +- d f(x))`, so the check does
+/// not depend on the integrator.
 #[test]
 fn output_derivatives_match_finite_differences() {
     for s in SYSTEMS {
         let f = Fmu::cs(s);
         f.init();
         let h = 1e-3;
-        for k in 0..300 {
-            assert_eq!(f.step(k as f64 * h, h), OK);
+        let mut t = 0.0;
+        for _ in 0..300 {
+            assert_eq!(f.step(t, h), OK);
+            t += h;
         }
         let mut vrs = state_vrs(s);
         vrs.extend(output_vrs(s));
-        let y0 = f.reals(&vrs);
         let mut dy = vec![0.0; vrs.len()];
         let orders = vec![1; vrs.len()];
-        assert_eq!(
-            fmi2GetRealOutputDerivatives(
-                f.c,
-                vrs.as_ptr(),
-                vrs.len(),
-                orders.as_ptr(),
-                dy.as_mut_ptr()
-            ),
-            OK
+        let st = fmi2GetRealOutputDerivatives(
+            f.c,
+            vrs.as_ptr(),
+            vrs.len(),
+            orders.as_ptr(),
+            dy.as_mut_ptr(),
         );
-        // Central difference around t from a saved state: forward and "backward" (a second
-        // instance started delta earlier is not available, so use forward differences at two
-        // step sizes and Richardson-extrapolate).
-        let mut st: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(fmi2GetFMUstate(f.c, &mut st), OK);
-        let t = 300.0 * h;
-        let fd = |d: f64| -> Vec<f64> {
-            assert_eq!(fmi2SetFMUstate(f.c, st), OK);
-            assert_eq!(f.step(t, d), OK);
-            f.reals(&vrs)
-                .iter()
-                .zip(&y0)
-                .map(|(a, b)| (a - b) / d)
-                .collect()
+        assert_eq!(st, OK);
+
+        let x = f.reals(&state_vrs(s));
+        let me = Fmu::me(s);
+        me.init();
+        assert_eq!(fmi2EnterContinuousTimeMode(me.c), OK);
+        assert_eq!(fmi2SetTime(me.c, t), OK);
+        assert_eq!(fmi2SetContinuousStates(me.c, x.as_ptr(), x.len()), OK);
+        let mut xd = vec![0.0; x.len()];
+        assert_eq!(fmi2GetDerivatives(me.c, xd.as_mut_ptr(), xd.len()), OK);
+        let at = |d: f64| -> Vec<f64> {
+            let xs: Vec<f64> = x.iter().zip(&xd).map(|(a, b)| a + d * b).collect();
+            assert_eq!(fmi2SetTime(me.c, t + d), OK);
+            assert_eq!(fmi2SetContinuousStates(me.c, xs.as_ptr(), xs.len()), OK);
+            me.reals(&vrs)
         };
-        let (d1, d2) = (fd(2e-8), fd(1e-8));
+        let d = 1e-7;
+        let (yp, ym) = (at(d), at(-d));
         for i in 0..vrs.len() {
-            let rich = 2.0 * d2[i] - d1[i];
-            let scale = dy[i].abs().max(rich.abs()).max(1e-9);
+            let fd = (yp[i] - ym[i]) / (2.0 * d);
+            let scale = dy[i].abs().max(fd.abs());
             assert!(
-                (dy[i] - rich).abs() <= 1e-4 * scale + 1e-7,
-                "{s:?} vr {}: analytic {} fd {rich}",
+                (dy[i] - fd).abs() <= 1e-5 * scale + 1e-9,
+                "{s:?} vr {}: analytic {} fd {fd}",
                 vrs[i],
                 dy[i]
             );
         }
-        assert_eq!(fmi2FreeFMUstate(f.c, &mut st), OK);
-        assert!(st.is_null());
         // Order 2 is beyond maxOutputDerivativeOrder.
-        assert_eq!(
-            fmi2GetRealOutputDerivatives(f.c, [VR_Q_T].as_ptr(), 1, [2].as_ptr(), dy.as_mut_ptr()),
-            ERR
-        );
+        let st =
+            fmi2GetRealOutputDerivatives(f.c, [VR_Q_T].as_ptr(), 1, [2].as_ptr(), dy.as_mut_ptr());
+        assert_eq!(st, ERR);
         f.expect_error(&["order 2"]);
     }
 }

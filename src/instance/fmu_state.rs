@@ -3,7 +3,8 @@
 //!
 //! Layout (little endian): magic `MSTAGE\r\n` (8 bytes), format version u32, system u8
 //! (1 alpha, 2 beta), fmuType u8 (0 ME, 1 CS), 2 reserved zero bytes, payload length u64, the
-//! bincode payload, and an FNV-1a 64 checksum of everything before it.
+//! MessagePack payload (self-describing, so the integrator's own serde forms work; exact for
+//! every f64), and an FNV-1a 64 checksum of everything before it.
 
 use super::{AnyCore, FmuType};
 use crate::model::System;
@@ -78,8 +79,8 @@ fn type_id(t: FmuType) -> u8 {
 }
 
 pub fn serialize(core: &AnyCore) -> Vec<u8> {
-    // bincode cannot fail on these plain structs; an empty payload would be rejected on read.
-    let payload = bincode::serialize(core).unwrap_or_default();
+    // Encoding cannot fail on these plain structs; an empty payload would be rejected on read.
+    let payload = rmp_serde::to_vec(core).unwrap_or_default();
     let mut out = Vec::with_capacity(HEADER + payload.len() + 8);
     out.extend_from_slice(&MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -133,7 +134,7 @@ pub fn deserialize(bytes: &[u8], system: System, fmu_type: FmuType) -> Result<An
             bytes[12], bytes[13], system, fmu_type
         ));
     }
-    let core: AnyCore = bincode::deserialize(&body[HEADER..])
+    let core: AnyCore = rmp_serde::from_slice(&body[HEADER..])
         .map_err(|e| format!("serialized state cannot be decoded: {e}"))?;
     if core.system() != system || core.fmu_type() != fmu_type {
         return Err("serialized state does not match its header".into());
