@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# The one test command: Rust formatting, lints and tests, the FMUs, then the Python suite.
+# Needs Rust (cargo), Python 3.11 with venv, and apt (for libtbb12, which ecospy loads).
+set -euo pipefail
+
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+start=$(date +%s)
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy --all-targets -- -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "cargo test"
+cargo test --workspace
+
+step "cargo run --release -p fmu-build"
+cargo run --release -p fmu-build
+for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
+    [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
+done
+
+# .venv from the pinned requirements; rebuilt when requirements.txt (or the Python) changes.
+step "Python environment (.venv from tests/python/requirements.txt)"
+PYTHON=${PYTHON:-python3}
+req=tests/python/requirements.txt
+want="$( (sha256sum "$req" | cut -d' ' -f1; "$PYTHON" --version) | sha256sum | cut -d' ' -f1)"
+stamp=.venv/.requirements-hash
+if [[ ! -x .venv/bin/python || ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
+    rm -rf .venv
+    "$PYTHON" -m venv .venv
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
+    .venv/bin/python -m pip install --quiet --disable-pip-version-check -r "$req"
+    echo "$want" > "$stamp"
+else
+    echo "up to date"
+fi
+
+# ecospy's native library links against libtbb.so.12 (Debian package libtbb12).
+step "libtbb12"
+if ! ldconfig -p | grep -q 'libtbb\.so\.12'; then
+    SUDO=""
+    if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+    $SUDO apt-get update
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y libtbb12
+else
+    echo "present"
+fi
+
+step "pytest tests/python"
+# pytest exits 5 when it collects no tests: that counts as a failure here, like any non-zero code.
+set +e
+.venv/bin/python -m pytest tests/python -q
+rc=$?
+set -e
+if [[ $rc -eq 5 ]]; then
+    echo "pytest collected no tests" >&2
+fi
+echo "total time: $(( $(date +%s) - start )) s"
+exit "$rc"

@@ -1,0 +1,102 @@
+"""fmpy.simulate_fmu in Co-Simulation (the FMU's internal integrator) and in Model Exchange
+(FMPy's CVode) reproduces the independent SciPy reference (reference.py) for both systems:
+the default run and the limit-cycle run (k_p = 6.5e5, k_i = 1e6, k_d = 20), 0 .. 2 s."""
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+
+import reference as ref
+from conftest import SYSTEMS, fmu_file, start_values, variables
+from runs import CASES, DT, T_END, reference_run, scaled_error
+
+# Tolerance handed to the FMU's integrator (rel_tol and setupExperiment) and to CVode, whose
+# absolute tolerance is rel_tol x nominal of each state.
+RTOL = 1e-9
+
+OUTPUTS = ["e", "e_dot", "F_friction", "F_control"]
+
+
+def run_fmu(system, fmi_type, params, rtol=RTOL, **kwargs):
+    names = ref.STATE_NAMES[system] + OUTPUTS + (["e_b", "F_FI"] if system == "beta" else [])
+    sv = dict(params)
+    if fmi_type == "CoSimulation" and "rel_tol" in variables(system):
+        sv["rel_tol"] = rtol
+    return simulate_fmu(
+        str(fmu_file(system)), fmi_type=fmi_type, start_time=0.0, stop_time=T_END,
+        output_interval=DT, relative_tolerance=rtol, start_values=start_values(system, **sv),
+        output=names, **kwargs,
+    )
+
+
+def aligned(res, reference):
+    t = res["time"]
+    # ME may record extra rows at events; there are none here, so the grids must coincide.
+    assert len(t) == len(reference["time"]), (len(t), len(reference["time"]))
+    assert np.allclose(t, reference["time"], rtol=0, atol=1e-9)
+    return {n: res[n] for n in res.dtype.names}
+
+
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_default_run_matches_reference(system, fmi_type):
+    reference = reference_run(system, "default")
+    res = aligned(run_fmu(system, fmi_type, CASES["default"]), reference)
+    err = scaled_error(system, res, reference)
+    # Both sides integrate with tolerances <= 1e-9 relative and 1e-9 x nominal absolute
+    # (nominals: 1 mm, 10 mm/s, f_C/sigma_0 = 2.3 um, 1 mm s). Two SciPy runs at rtol 1e-9 and
+    # 1e-11 differ by at most 7e-6 nominal (beta's bristle z during the start-up stick phase),
+    # so 1e-4 nominal allows for a different method and step control, while it is 2000 times
+    # smaller than the tracking error (0.2 mm) that a wrong equation would disturb.
+    assert max(err.values()) < 1e-4, err
+    # Outputs are functions of the states; compare them on the same scaled footing:
+    # e and e_dot against 1 mm and 10 mm/s, forces against f_C = 5.1 N with 1e-3 (the controller
+    # amplifies the state error by k_p x 1e-7 m = 2 mN).
+    for name, scale, tol in [("e", 1e-3, 1e-4), ("e_dot", 1e-2, 1e-4),
+                             ("F_friction", 5.1, 1e-3), ("F_control", 5.1, 1e-3)]:
+        d = np.max(np.abs(res[name] - reference[name])) / scale
+        assert d < tol, (name, d)
+    if system == "beta":
+        assert np.max(np.abs(res["e_b"] - reference["e_b"])) / 1e-3 < 1e-4
+        assert np.max(np.abs(res["F_FI"] - reference["F_FI"])) / 5.1 < 1e-3
+    # The run is the paper's stable default case: the tracking error settles (sanity check on
+    # the reference itself, independent of the FMU).
+    assert abs(reference["e"][-1]) < 1e-6
+
+
+def amplitude(x, t, window):
+    sel = (t >= window[0]) & (t <= window[1])
+    return float(np.ptp(x[sel]))
+
+
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_limit_cycle_run_matches_reference(system, fmi_type):
+    reference = reference_run(system, "limit_cycle")
+    res = aligned(run_fmu(system, fmi_type, CASES["limit_cycle"]), reference)
+    t = reference["time"]
+    # Stick-slip amplifies small differences at each transition from sticking to slipping,
+    # so the trajectories are compared on [0, 0.5] s (the first stick-slip cycles, where two
+    # SciPy runs at rtol 1e-9 and 1e-11 agree to < 1e-6 nominal) with 1e-3 nominal ...
+    err = scaled_error(system, res, reference, window=(0.0, 0.5))
+    assert max(err.values()) < 1e-3, err
+    # ... and over the last second by the limit cycle's amplitude, which does not depend on the
+    # phase: peak-to-peak e_dot within 2 % (it is constant to 0.1 % from cycle to cycle in the
+    # reference) and peak-to-peak e within 5 % (it also holds a slow drift of the mean).
+    for name, rel in [("e_dot", 0.02), ("e", 0.05)]:
+        a_ref = amplitude(reference[name], t, (1.0, 2.0))
+        a_fmu = amplitude(res[name], t, (1.0, 2.0))
+        assert a_fmu == pytest.approx(a_ref, rel=rel), (name, a_fmu, a_ref)
+    # The reference shows the sustained oscillation the paper reports (not decaying): the
+    # e_dot amplitude on [1.5, 2] s is at least 90 % of that on [1, 1.5] s.
+    assert amplitude(reference["e_dot"], t, (1.5, 2.0)) > 0.9 * amplitude(reference["e_dot"], t, (1.0, 1.5))
+
+
+def test_beta_limit_cycle_is_much_smaller_than_alpha():
+    # NOTES.md: with k_p = 6.5e5, k_i = 1e6, k_d = 20 beta's limit cycle has a much smaller
+    # amplitude than alpha's. Checked on the FMUs (CS), not only on the reference.
+    amp = {}
+    for system in SYSTEMS:
+        res = run_fmu(system, "CoSimulation", CASES["limit_cycle"])
+        amp[system] = amplitude(res["e_dot"], res["time"], (1.0, 2.0))
+    assert amp["beta"] < 0.3 * amp["alpha"], amp
