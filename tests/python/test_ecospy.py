@@ -56,7 +56,9 @@ def as_result(system, rows):
 @pytest.mark.parametrize("case", ["default", "limit_cycle"])
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_ecospy_equals_fmpy(system, case, instance_factory):
-    params = {} if case == "default" else dict(ref.LIMIT_CYCLE_GAINS)
+    # rel_tol set explicitly wins over any tolerance a master passes to fmi2SetupExperiment,
+    # so both masters run the FMU's integrator with the same settings.
+    params = dict(rel_tol=1e-8, **({} if case == "default" else ref.LIMIT_CYCLE_GAINS))
     rows_ecos = ecos_run({"stage": fmu_file(system)},
                          {f"stage::{k}": float(v) for k, v in params.items()},
                          [f"stage::{n}" for n in NAMES(system)])
@@ -64,9 +66,8 @@ def test_ecospy_equals_fmpy(system, case, instance_factory):
     inst.setup(**params)
     rows_fmpy = fmpy_run(inst, system)
     err = scaled_error(system, as_result(system, rows_ecos), as_result(system, rows_fmpy))
-    # The same FMU with the same parameters and communication steps: the only freedom an
-    # importer has is the tolerance it passes to fmi2SetupExperiment. Both pass none here, so
-    # the trajectories should agree to rounding; 1e-9 nominal leaves room for nothing else.
+    # The same FMU with the same parameters, integrator settings and communication steps: the
+    # trajectories should agree to rounding; 1e-9 nominal leaves room for nothing else.
     assert max(err.values()) < 1e-9, err
     assert np.abs(rows_ecos[-1, 0]) > 0.019  # it really moved (r = 20 mm at 2 s)
 
@@ -79,14 +80,14 @@ def test_ecospy_connected_alpha_drives_beta(instance_factory):
     models = {"alpha": fmu_file("alpha"), "beta": fmu_file("beta")}
     conns = [("alpha::q_t", "beta::r"), ("alpha::v_t", "beta::r_dot")]
     params = {"beta::reference_source": enum_value("beta", "reference_source", "external"),
-              "beta::use_feedforward": False}
+              "beta::use_feedforward": False, "alpha::rel_tol": 1e-8, "beta::rel_tol": 1e-8}
     record = ["alpha::q_t", "alpha::v_t", "beta::q_t", "beta::v_t", "beta::z", "beta::e_int"]
     rows_ecos = ecos_run(models, params, record, conns, n=1000)
 
     a = instance_factory("alpha", name="alpha")
     b = instance_factory("beta", name="beta")
-    a.setup()
-    b.setup(reference_source="external", use_feedforward=False)
+    a.setup(rel_tol=1e-8)
+    b.setup(reference_source="external", use_feedforward=False, rel_tol=1e-8)
 
     def transfer():
         q, v = a.get("q_t", "v_t")

@@ -293,3 +293,43 @@ def test_lambda_max_matches_independent_eigenvalues(system, params, stable, inst
     # the largest |lambda| (a few thousand 1/s): 1e-6 x max|lambda| is a safe bound.
     assert abs(lam - lam_ref) <= 1e-6 * lam_abs + 1e-9, (lam, lam_ref)
     assert bool(stable_fmu) == stable
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_state_nominals_are_realistic_and_match_the_xml(system, instance_factory):
+    from ctypes import c_double
+
+    inst = me_instance(system, instance_factory)
+    names, _ = state_order(inst)
+    n = len(names)
+    buf = (c_double * n)()
+    assert inst.call("fmi2GetNominalsOfContinuousStates", buf, n) == 0, inst.errors()
+    got = dict(zip(names, buf))
+    p = ref.Stage(system).params
+    expected = dict(zip(ref.STATE_NAMES[system], ref.nominals(system, p)))
+    for name in names:
+        xml = inst.vars[name].nominal
+        assert xml is not None, f"{name} has no nominal in the XML"
+        assert float(xml) == got[name], name
+        # FMPy's CVode uses abstol = rtol x nominal: within a factor 10 of the typical size
+        # (1 mm, 10 mm/s, f_C / sigma_0 = 2.3 um for z, 1 mm s) is realistic; the bristle z
+        # with nominal 1 would make CVode's absolute tolerance useless.
+        assert 0.1 * expected[name] <= got[name] <= 10 * expected[name], (name, got[name])
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_output_derivatives_after_a_step(system, instance_factory):
+    # maxOutputDerivativeOrder = 1: d/dt of the state outputs at the communication point equal
+    # the reference right-hand side at the FMU's state.
+    inst = instance_factory(system)
+    inst.setup(**ref.LIMIT_CYCLE_GAINS)
+    for k in range(37):
+        inst.fmu.doStep(k * 1e-3, 1e-3)
+    t = 37e-3
+    names = ref.STATE_NAMES[system]
+    x = inst.get(*names)
+    ders = inst.fmu.getRealOutputDerivatives([inst.vr[n] for n in names], [1] * len(names))
+    d_ref = ref.Stage(system, ref.LIMIT_CYCLE_GAINS).rhs(t, x)
+    for name, a, b in zip(names, ders, d_ref):
+        # Same state, same formulas: rounding only (see test_me_derivatives_equal_reference_rhs).
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-9 * (abs(b) + 1e-3)), name

@@ -100,3 +100,16 @@ def test_beta_limit_cycle_is_much_smaller_than_alpha():
         res = run_fmu(system, "CoSimulation", CASES["limit_cycle"])
         amp[system] = amplitude(res["e_dot"], res["time"], (1.0, 2.0))
     assert amp["beta"] < 0.3 * amp["alpha"], amp
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_every_internal_solver_reproduces_the_default_run(system):
+    # Each item of the `solver` enumeration (auto, dopri5, the implicit method) must meet the
+    # same 1e-4 nominal bound as the default-run test (same justification).
+    reference = reference_run(system, "default")
+    items = [i.name for i in variables(system)["solver"].declaredType.items]
+    assert len(items) >= 3
+    for item in items:
+        res = aligned(run_fmu(system, "CoSimulation", dict(solver=item)), reference)
+        err = scaled_error(system, res, reference)
+        assert max(err.values()) < 1e-4, (item, err)
