@@ -13,7 +13,7 @@ import os
 import shutil
 import sys
 import tempfile
-from ctypes import byref
+from ctypes import POINTER, byref, c_double, c_int, c_size_t, c_void_p
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,7 +90,6 @@ def make_callbacks(env_id: int) -> fmi2CallbackFunctions:
     cb.logger = _LOGGER
     cb.allocateMemory = _ALLOC
     cb.freeMemory = _FREE
-    cb.stepFinished = None
     cb.componentEnvironment = env_id
     addLoggerProxy(byref(cb))
     return cb
@@ -140,6 +139,14 @@ def start_values(system: str, **values) -> dict:
     return out
 
 
+_PROTOTYPES = {
+    "fmi2GetDerivatives": ([c_void_p, POINTER(c_double), c_size_t], c_int),
+    "fmi2SetContinuousStates": ([c_void_p, POINTER(c_double), c_size_t], c_int),
+    "fmi2SetTime": ([c_void_p, c_double], c_int),
+    "fmi2DoStep": ([c_void_p, c_double, c_double, c_int], c_int),
+    "fmi2CompletedIntegratorStep": ([c_void_p, c_int, POINTER(c_int), POINTER(c_int)], c_int),
+}
+
 # ---------------------------------------------------------------------------------------------
 # One FMU instance with captured logging and raw (non-raising) access to the C functions.
 
@@ -182,10 +189,15 @@ class Instance:
 
     # --- raw C calls: return the status instead of raising
     def c(self, fname: str):
-        return getattr(self.fmu.dll, fname)
+        f = getattr(self.fmu.dll, fname)
+        if f.argtypes is None and fname in _PROTOTYPES:
+            # FMPy sets prototypes only for the functions of the instance's own interface; a
+            # call without one would pass the 64-bit component pointer as a C int.
+            f.argtypes, f.restype = _PROTOTYPES[fname]
+        return f
 
     def call(self, fname: str, *args) -> int:
-        return self.c(fname)(self.fmu.component, *args)
+        return self.c(fname)(c_void_p(self.fmu.component), *args)
 
     # --- convenience by variable name
     def set(self, **values):

@@ -21,7 +21,10 @@ def scaled_error(system, res_a, res_b, names=None, window=None):
     p = ref.Stage(system).params
     nom = dict(zip(ref.STATE_NAMES[system], ref.nominals(system, p)))
     names = names or ref.STATE_NAMES[system]
-    t = np.asarray(res_a["time"])
-    sel = slice(None) if window is None else (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
+    if window is None:
+        sel = slice(None)
+    else:
+        t = np.asarray(res_a["time"])
+        sel = (t >= window[0] - 1e-12) & (t <= window[1] + 1e-12)
     return {n: float(np.max(np.abs(np.asarray(res_a[n])[sel] - np.asarray(res_b[n])[sel])) / nom[n])
             for n in names}

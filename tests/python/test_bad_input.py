@@ -332,7 +332,7 @@ def test_corrupted_serialized_state(system, instance_factory):
     }
     for what, blob in corrupted.items():
         inst.clear_logs()
-        st = status_of(inst.fmu.deSerializeFMUState, blob)
+        st = status_of(inst.fmu.deSerializeFMUstate, blob)
         assert st == fmi2Error, (what, st)
         assert inst.errors(), what
         assert any(mentions(m, w) for m in inst.errors()
@@ -341,7 +341,7 @@ def test_corrupted_serialized_state(system, instance_factory):
     other = initialized(instance_factory, "beta" if system == "alpha" else "alpha")
     foreign = other.fmu.serializeFMUState(other.fmu.getFMUState())
     inst.clear_logs()
-    assert status_of(inst.fmu.deSerializeFMUState, foreign) == fmi2Error
+    assert status_of(inst.fmu.deSerializeFMUstate, foreign) == fmi2Error
     assert inst.errors()
     # The instance was not disturbed: it continues exactly like its twin.
     inst.clear_logs()

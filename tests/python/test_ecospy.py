@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import reference as ref
-from conftest import SYSTEMS, fmu_file, enum_value
+from conftest import SYSTEMS, fmu_file
 from runs import scaled_error
 
 
@@ -72,38 +72,72 @@ def test_ecospy_equals_fmpy(system, case, instance_factory):
     assert np.abs(rows_ecos[-1, 0]) > 0.019  # it really moved (r = 20 mm at 2 s)
 
 
-def test_ecospy_connected_alpha_drives_beta(instance_factory):
-    # Co-simulation proper: alpha follows its internal ramp, beta follows alpha's table
-    # (external reference r = alpha.q_t, r_dot = alpha.v_t, r_ddot = 0, no feedforward).
-    # The same coupling done by hand with FMPy, transferring the outputs after every step
-    # (ecos's fixed-step master is a Jacobi scheme: step all, then transfer), must agree.
+def test_ecospy_coupled_alpha_and_beta(instance_factory):
+    # A two-way coupling through the master: half of alpha's friction force acts on beta's
+    # table as F_ext, and half of beta's isolator force acts on alpha (connections with a
+    # modifier; not a physical assembly, a test of the exchange). ecos's fixed-step master is
+    # a Jacobi scheme (step all, then transfer); the same done by hand with FMPy must agree.
+    # (ecos does not set Enumeration variables, so reference_source cannot be switched here.)
     models = {"alpha": fmu_file("alpha"), "beta": fmu_file("beta")}
-    conns = [("alpha::q_t", "beta::r"), ("alpha::v_t", "beta::r_dot")]
-    params = {"beta::reference_source": enum_value("beta", "reference_source", "external"),
-              "beta::use_feedforward": False, "alpha::rel_tol": 1e-8, "beta::rel_tol": 1e-8}
-    record = ["alpha::q_t", "alpha::v_t", "beta::q_t", "beta::v_t", "beta::z", "beta::e_int"]
-    rows_ecos = ecos_run(models, params, record, conns, n=1000)
+    params = {"alpha::rel_tol": 1e-8, "beta::rel_tol": 1e-8}
+    record = ["alpha::q_t", "alpha::v_t", "alpha::z", "beta::q_t", "beta::v_t", "beta::z"]
+    n = 1000
+
+    def run_ecos(conns):
+        from ecospy import EcosSimulation, EcosSimulationStructure
+
+        ss = EcosSimulationStructure()
+        for name, path in models.items():
+            ss.add_model(name, str(path))
+        for src, dst, mod in conns:
+            ss.make_real_connection(src, dst, mod)
+        ss.add_parameter_set("initial", params)
+        rows = []
+        with EcosSimulation(structure=ss, step_size=H) as sim:
+            sim.init(parameter_set="initial")
+            rows.append([sim.get_real(r) for r in record])
+            for _ in range(n):
+                sim.step()
+                rows.append([sim.get_real(r) for r in record])
+            sim.terminate()
+        ss.free()
+        return np.array(rows)
+
+    half = lambda v: 0.5 * v  # noqa: E731
+    rows_ecos = run_ecos([("alpha::F_friction", "beta::F_ext", half),
+                          ("beta::F_FI", "alpha::F_ext", half)])
 
     a = instance_factory("alpha", name="alpha")
     b = instance_factory("beta", name="beta")
     a.setup(rel_tol=1e-8)
-    b.setup(reference_source="external", use_feedforward=False, rel_tol=1e-8)
+    b.setup(rel_tol=1e-8)
 
     def transfer():
-        q, v = a.get("q_t", "v_t")
-        b.fmu.setReal([b.vr["r"], b.vr["r_dot"]], [q, v])
+        fa = a.get("F_friction")[0]
+        fb = b.get("F_FI")[0]
+        b.fmu.setReal([b.vr["F_ext"]], [0.5 * fa])
+        a.fmu.setReal([a.vr["F_ext"]], [0.5 * fb])
+
+    def row():
+        return a.get("q_t", "v_t", "z") + b.get("q_t", "v_t", "z")
 
     transfer()
-    rows = [a.get("q_t", "v_t") + b.get("q_t", "v_t", "z", "e_int")]
-    for k in range(1000):
+    rows = [row()]
+    for k in range(n):
         a.fmu.doStep(k * H, H)
         b.fmu.doStep(k * H, H)
         transfer()
-        rows.append(a.get("q_t", "v_t") + b.get("q_t", "v_t", "z", "e_int"))
+        rows.append(row())
     rows = np.array(rows)
-    nom = np.array([1e-3, 1e-2, 1e-3, 1e-2, 5.1 / 2.2e6, 1e-3])
+    zn = 5.1 / 2.2e6
+    nom = np.array([1e-3, 1e-2, zn, 1e-3, 1e-2, zn])
     err = np.max(np.abs(rows_ecos - rows) / nom, axis=0)
     # Same FMUs, same coupling scheme: rounding-level agreement expected.
     assert np.max(err) < 1e-9, dict(zip(record, err))
-    # Beta followed alpha: its table ends within 0.1 mm of alpha's.
-    assert abs(rows[-1, 2] - rows[-1, 0]) < 1e-4
+    # The coupling acted: alpha's table ends 16 nm away from an uncoupled run (its controller
+    # rejects the disturbance); 5 nm is far above the 1e-14 m rounding level.
+    solo = instance_factory("alpha", name="alpha-solo")
+    solo.setup(rel_tol=1e-8)
+    for k in range(n):
+        solo.fmu.doStep(k * H, H)
+    assert abs(solo.get("q_t")[0] - rows[-1, 0]) > 5e-9

@@ -65,8 +65,9 @@ def test_external_s_curve_matches_reference(system, instance_factory):
     xs_ref = held_reference_run(system, t)
     err = scaled_error(system, as_result(system, t, xs), as_result(system, t, xs_ref))
     # Same inputs on both sides (held over each step); the FMU's default integrator settings
-    # must stay within 1e-4 nominal of a rtol 1e-11 solution (see test_simulation for scale).
-    assert max(err.values()) < 1e-4, err
+    # must stay within 5e-5 nominal of a rtol 1e-11 solution, the bound of the default run
+    # (test_simulation explains it; measured here: <= 1.4e-7).
+    assert max(err.values()) < 5e-5, err
     # The move itself happened: the table ends within 1 % of the 5 mm target, and r_ref shows
     # the external reference, not the internal ramp.
     assert xs[-1][0] == pytest.approx(D, rel=0.01)
@@ -104,7 +105,7 @@ def test_input_interpolation_reduces_error(system, instance_factory):
 
     xs_lin = ref.integrate_pieces(ref.Stage(system), grid, before)
     err = scaled_error(system, runs[True], as_result(system, grid, xs_lin))
-    assert max(err.values()) < 1e-4, err
+    assert max(err.values()) < 5e-5, err
 
 
 def pid_force(gains, t, q_t, v_t, integral, v_r):
@@ -145,7 +146,7 @@ def test_plant_only_with_external_pid(system, instance_factory):
     xs_ref = ref.integrate_pieces(stage, t, before_ref)
     err = scaled_error(system, as_result(system, t, xs), as_result(system, t, xs_ref))
     # Same sampled controller on both sides; the only difference is the integrators.
-    assert max(err.values()) < 1e-4, err
+    assert max(err.values()) < 5e-5, err
     # And the external loop tracks the ramp: error below 1 um over the last 0.3 s (the
     # reference reaches 2e-8 m).
     e = xs[:, 0] - v_r * t
@@ -177,7 +178,7 @@ def test_gains_retuned_between_steps(system, instance_factory):
     # The new gains act from t = 1 s on, bumplessly (the integral state is kept): same bound as
     # the default run. With the old gains kept, the error would be of the order of the
     # tracking error itself (> 1e-2 nominal).
-    assert max(err.values()) < 1e-4, err
+    assert max(err.values()) < 5e-5, err
     # lambda_max follows the retuned gains.
     lam_ref, lam_abs = slipping_lambda_max(system, new)
     lam = inst.get("lambda_max")[0]

@@ -45,20 +45,21 @@ def test_default_run_matches_reference(system, fmi_type):
     err = scaled_error(system, res, reference)
     # Both sides integrate with tolerances <= 1e-9 relative and 1e-9 x nominal absolute
     # (nominals: 1 mm, 10 mm/s, f_C/sigma_0 = 2.3 um, 1 mm s). Two SciPy runs at rtol 1e-9 and
-    # 1e-11 differ by at most 7e-6 nominal (beta's bristle z during the start-up stick phase),
-    # so 1e-4 nominal allows for a different method and step control, while it is 2000 times
-    # smaller than the tracking error (0.2 mm) that a wrong equation would disturb.
-    assert max(err.values()) < 1e-4, err
+    # 1e-11 differ by up to 7e-6 nominal (beta's bristle z in the start-up stick phase), and
+    # the FMUs measured 2e-6 at most (ME, beta), so 5e-5 nominal leaves a margin for another
+    # integrator while staying 4000 times below the tracking error (0.2 mm) that any wrong
+    # term of the equations would change.
+    assert max(err.values()) < 5e-5, err
     # Outputs are functions of the states; compare them on the same scaled footing:
-    # e and e_dot against 1 mm and 10 mm/s, forces against f_C = 5.1 N with 1e-3 (the controller
-    # amplifies the state error by k_p x 1e-7 m = 2 mN).
-    for name, scale, tol in [("e", 1e-3, 1e-4), ("e_dot", 1e-2, 1e-4),
-                             ("F_friction", 5.1, 1e-3), ("F_control", 5.1, 1e-3)]:
+    # e and e_dot against 1 mm and 10 mm/s, forces against f_C = 5.1 N (k_p = 2e4 turns a
+    # 1e-8 m state difference into 2e-4 N, i.e. 4e-5 f_C).
+    for name, scale, tol in [("e", 1e-3, 5e-5), ("e_dot", 1e-2, 5e-5),
+                             ("F_friction", 5.1, 1e-4), ("F_control", 5.1, 1e-4)]:
         d = np.max(np.abs(res[name] - reference[name])) / scale
         assert d < tol, (name, d)
     if system == "beta":
-        assert np.max(np.abs(res["e_b"] - reference["e_b"])) / 1e-3 < 1e-4
-        assert np.max(np.abs(res["F_FI"] - reference["F_FI"])) / 5.1 < 1e-3
+        assert np.max(np.abs(res["e_b"] - reference["e_b"])) / 1e-3 < 5e-5
+        assert np.max(np.abs(res["F_FI"] - reference["F_FI"])) / 5.1 < 1e-4
     # The run is the paper's stable default case: the tracking error settles (sanity check on
     # the reference itself, independent of the FMU).
     assert abs(reference["e"][-1]) < 1e-6
@@ -75,15 +76,17 @@ def test_limit_cycle_run_matches_reference(system, fmi_type):
     reference = reference_run(system, "limit_cycle")
     res = aligned(run_fmu(system, fmi_type, CASES["limit_cycle"]), reference)
     t = reference["time"]
-    # Stick-slip amplifies small differences at each transition from sticking to slipping,
-    # so the trajectories are compared on [0, 0.5] s (the first stick-slip cycles, where two
-    # SciPy runs at rtol 1e-9 and 1e-11 agree to < 1e-6 nominal) with 1e-3 nominal ...
+    # Stick-slip amplifies small differences at each transition from sticking to slipping
+    # (the state error jumps there, mostly in z), so the trajectories are compared on
+    # [0, 0.5] s, the first cycles, where two SciPy runs at rtol 1e-9 and 1e-11 agree to 2e-6
+    # nominal and the FMUs measured <= 2.2e-5 nominal (beta, CS): bound 2e-4 nominal ...
     err = scaled_error(system, res, reference, window=(0.0, 0.5))
-    assert max(err.values()) < 1e-3, err
+    assert max(err.values()) < 2e-4, err
     # ... and over the last second by the limit cycle's amplitude, which does not depend on the
-    # phase: peak-to-peak e_dot within 2 % (it is constant to 0.1 % from cycle to cycle in the
-    # reference) and peak-to-peak e within 5 % (it also holds a slow drift of the mean).
-    for name, rel in [("e_dot", 0.02), ("e", 0.05)]:
+    # phase: peak-to-peak e_dot within 1 % (it is constant to 0.1 % from cycle to cycle in the
+    # reference; the FMUs measured 1e-6 relative) and peak-to-peak e within 2 % (it also holds
+    # a slow drift of the mean).
+    for name, rel in [("e_dot", 0.01), ("e", 0.02)]:
         a_ref = amplitude(reference[name], t, (1.0, 2.0))
         a_fmu = amplitude(res[name], t, (1.0, 2.0))
         assert a_fmu == pytest.approx(a_ref, rel=rel), (name, a_fmu, a_ref)
@@ -105,11 +108,11 @@ def test_beta_limit_cycle_is_much_smaller_than_alpha():
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_every_internal_solver_reproduces_the_default_run(system):
     # Each item of the `solver` enumeration (auto, dopri5, the implicit method) must meet the
-    # same 1e-4 nominal bound as the default-run test (same justification).
+    # same 5e-5 nominal bound as the default-run test (same justification).
     reference = reference_run(system, "default")
     items = [i.name for i in variables(system)["solver"].declaredType.items]
     assert len(items) >= 3
     for item in items:
         res = aligned(run_fmu(system, "CoSimulation", dict(solver=item)), reference)
         err = scaled_error(system, res, reference)
-        assert max(err.values()) < 1e-4, (item, err)
+        assert max(err.values()) < 5e-5, (item, err)

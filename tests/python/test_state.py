@@ -58,7 +58,7 @@ from test_state import run_steps, bits
 system, n, blob, params = sys.argv[1], int(sys.argv[2]), bytes.fromhex(sys.argv[3]), json.loads(sys.argv[4])
 inst = Instance(system)
 inst.setup(**params)
-state = inst.fmu.deSerializeFMUState(blob)
+state = inst.fmu.deSerializeFMUstate(blob)
 inst.fmu.setFMUState(state)
 rows = run_steps(inst, system, 0.3, n)
 print(json.dumps([int(b) for b in bits(rows).ravel()]))
@@ -99,7 +99,7 @@ def test_deserialized_state_restores_parameters(system, instance_factory):
     a = run_steps(inst, system, 0.1, 100)
     other = instance_factory(system, name="other")
     other.setup()
-    st = other.fmu.deSerializeFMUState(blob)
+    st = other.fmu.deSerializeFMUstate(blob)
     other.fmu.setFMUState(st)
     assert other.get("k_p") == [LIMIT["k_p"]]
     b = run_steps(other, system, 0.1, 100)
