@@ -156,7 +156,10 @@ pub trait LogSink {
     fn log(&self, status: Status, category: &str, message: &str);
 }
 
-/// Either system's core.
+/// Either system's core. The variants differ in size only by the state dimension; the instance
+/// itself is boxed behind the FMI pointer, so boxing a variant would only add an indirection to
+/// every doStep.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Serialize, Deserialize)]
 pub enum AnyCore {
     Alpha(Core<4>),
