@@ -56,8 +56,11 @@ fn rust_api_run(steps: usize, h: f64) -> f64 {
     let settings = Settings::with_nominals(Method::Auto, 1e-6, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::<f64, 6>::zeros());
     let mut acc = 0.0;
-    for k in 0..steps {
-        integ.integrate_to(&stage, k as f64 * h + h).unwrap();
+    // The FMU's clock adds up the step sizes.
+    let mut t = 0.0;
+    for _ in 0..steps {
+        t += h;
+        integ.integrate_to(&stage, t).unwrap();
         acc += integ.state()[0];
     }
     acc
