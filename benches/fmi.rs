@@ -36,22 +36,28 @@ fn instance() -> fmi2Component {
     c
 }
 
-/// Steps `c` from 0 and frees it.
-fn c_api_run(c: fmi2Component, steps: usize, h: f64) -> f64 {
+/// Steps `c` from 0 (reading q_t after each step if `read`) and frees it.
+fn c_api_run(c: fmi2Component, steps: usize, h: f64, read: bool) -> f64 {
     let vr = [VR_Q_T];
     let mut q = [0.0];
     let mut acc = 0.0;
     for k in 0..steps {
         let st = fmi2DoStep(c, k as f64 * h, h, 1);
         debug_assert_eq!(st, fmi2OK);
+        if read {
+            fmi2GetReal(c, vr.as_ptr(), 1, q.as_mut_ptr());
+            acc += q[0];
+        }
+    }
+    if !read {
         fmi2GetReal(c, vr.as_ptr(), 1, q.as_mut_ptr());
-        acc += q[0];
+        acc = q[0];
     }
     fmi2FreeInstance(c);
     acc
 }
 
-fn rust_api_run(steps: usize, h: f64) -> f64 {
+fn rust_api_run(steps: usize, h: f64, read: bool) -> f64 {
     let stage = Beta::new(Params::default(), Options::default());
     let settings = Settings::with_nominals(Method::Auto, 1e-6, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::<f64, 6>::zeros());
@@ -61,46 +67,47 @@ fn rust_api_run(steps: usize, h: f64) -> f64 {
     for _ in 0..steps {
         t += h;
         integ.integrate_to(&stage, t).unwrap();
-        acc += integ.state()[0];
+        if read {
+            acc += integ.state()[0];
+        }
     }
-    acc
+    if read {
+        acc
+    } else {
+        integ.state()[0]
+    }
 }
 
 fn bench(c: &mut Criterion) {
     // Same numbers from both paths, so the comparison is of equal work.
-    assert_eq!(c_api_run(instance(), 100, 1e-3), rust_api_run(100, 1e-3));
-
-    let mut g = c.benchmark_group("beta_1kHz_10s");
-    g.sample_size(10)
-        .measurement_time(Duration::from_secs(3))
-        .warm_up_time(Duration::from_secs(1));
-    g.bench_function("fmi2DoStep", |b| {
-        b.iter_batched(
-            instance,
-            |c| black_box(c_api_run(c, 10_000, 1e-3)),
-            BatchSize::PerIteration,
-        )
-    });
-    g.bench_function("rust_api", |b| {
-        b.iter(|| black_box(rust_api_run(10_000, 1e-3)))
-    });
-    g.finish();
-
-    let mut g = c.benchmark_group("overhead_10000_steps_of_1us");
-    g.sample_size(20)
-        .measurement_time(Duration::from_secs(2))
-        .warm_up_time(Duration::from_millis(500));
-    g.bench_function("fmi2DoStep", |b| {
-        b.iter_batched(
-            instance,
-            |c| black_box(c_api_run(c, 10_000, 1e-6)),
-            BatchSize::PerIteration,
-        )
-    });
-    g.bench_function("rust_api", |b| {
-        b.iter(|| black_box(rust_api_run(10_000, 1e-6)))
-    });
-    g.finish();
+    for read in [false, true] {
+        assert_eq!(
+            c_api_run(instance(), 100, 1e-3, read),
+            rust_api_run(100, 1e-3, read)
+        );
+    }
+    let groups: [(&str, usize, f64, bool, u64); 3] = [
+        ("beta_1kHz_10s", 10_000, 1e-3, false, 3),
+        ("beta_1kHz_10s_reading_q_t", 10_000, 1e-3, true, 3),
+        ("overhead_10000_steps_of_1us", 10_000, 1e-6, false, 2),
+    ];
+    for (name, steps, h, read, secs) in groups {
+        let mut g = c.benchmark_group(name);
+        g.sample_size(20)
+            .measurement_time(Duration::from_secs(secs))
+            .warm_up_time(Duration::from_millis(500));
+        g.bench_function("fmi2DoStep", |b| {
+            b.iter_batched(
+                instance,
+                |c| black_box(c_api_run(c, steps, h, read)),
+                BatchSize::PerIteration,
+            )
+        });
+        g.bench_function("rust_api", |b| {
+            b.iter(|| black_box(rust_api_run(steps, h, read)))
+        });
+        g.finish();
+    }
 
     let mut g = c.benchmark_group("lifecycle");
     g.sample_size(20)
