@@ -3,7 +3,9 @@
 //! with a Friction Isolator" (Wang, Dong, Barry, Okwudire).
 //!
 //! Layers, from the bottom: [`model`] (the paper's equations), [`ode`] (the contract between a
-//! system and an integrator), [`solver`] (integrators), [`analysis`] (linear stability).
+//! system and an integrator), [`solver`] (integrators), [`analysis`] (linear stability),
+//! [`instance`] (the FMI 2.0 state machine and variable table, safe Rust) and [`fmi2`] (the
+//! exported C functions).
 
 pub mod analysis;
 pub mod fmi2;
