@@ -1,0 +1,79 @@
+//! The Co-Simulation hot path (fmi2SetReal of inputs, fmi2SetRealInputDerivatives, fmi2DoStep,
+//! fmi2GetReal) allocates nothing once the instance is initialized.
+
+mod fmi_support;
+use fmi_support::*;
+
+use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    /// Counts only on the thread under test (the harness allocates on others).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNTING.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
+        unsafe { SystemAlloc.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { SystemAlloc.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn co_simulation_steps_do_not_allocate() {
+    for s in SYSTEMS {
+        let f = Fmu::cs(s);
+        assert_eq!(f.set_integer(VR_REFERENCE_SOURCE, 2), OK);
+        f.init();
+        let outs = output_vrs(s);
+        let mut y = vec![0.0; outs.len()];
+        let inputs = [VR_R, VR_R_DOT, VR_R_DDOT, VR_F_EXT];
+        let mut t = 0.0;
+        let h = 1e-3;
+        let mut step = |t: f64, count: bool| {
+            let u = [0.01 * t, 0.01, 0.0, 0.1];
+            COUNTING.with(|c| c.set(count));
+            let a = fmi2SetReal(f.c, inputs.as_ptr(), 4, u.as_ptr());
+            let b = fmi2SetRealInputDerivatives(
+                f.c,
+                inputs.as_ptr(),
+                2,
+                [1, 1].as_ptr(),
+                [0.01, 0.0].as_ptr(),
+            );
+            let c = fmi2DoStep(f.c, t, h, 1);
+            let d = fmi2GetReal(f.c, outs.as_ptr(), outs.len(), y.as_mut_ptr());
+            COUNTING.with(|c| c.set(false));
+            assert_eq!([a, b, c, d], [OK; 4]);
+        };
+        for _ in 0..10 {
+            step(t, false);
+            t += h;
+        }
+        ALLOCATIONS.store(0, Ordering::SeqCst);
+        for _ in 0..500 {
+            step(t, true);
+            t += h;
+        }
+        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "{s:?}");
+        // The counter works: a rejected step formats its message.
+        COUNTING.with(|c| c.set(true));
+        let st = fmi2DoStep(f.c, t, 0.0, 1);
+        COUNTING.with(|c| c.set(false));
+        assert_eq!(st, ERR);
+        assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+    }
+}
