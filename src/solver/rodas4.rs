@@ -60,25 +60,34 @@ const DD33: f64 = 0.164_308_432_089_247_8e2;
 const DD34: f64 = 0.247_672_251_141_838_6e2;
 const DD35: f64 = -0.659_438_912_571_687_2e1;
 
-/// Pivoted LU of a small fixed-size matrix, on the stack.
+/// Pivoted LU of a small fixed-size matrix, on the stack, row-major, with the reciprocals of
+/// the pivots (the solves multiply instead of divide: they sit on the step's critical path).
 #[derive(Clone, Copy)]
 pub(super) struct Lu<const N: usize> {
-    lu: SMatrix<f64, N, N>,
+    lu: [[f64; N]; N],
+    inv_diag: [f64; N],
     perm: [usize; N],
 }
 
 impl<const N: usize> Lu<N> {
     /// `None` when a pivot is zero or not finite.
-    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+    pub fn new(m: &SMatrix<f64, N, N>) -> Option<Self> {
+        let mut a = [[0.0; N]; N];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = m[(i, j)];
+            }
+        }
         let mut perm = [0usize; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
+        let mut inv_diag = [0.0; N];
         for k in 0..N {
             let mut p = k;
-            let mut best = a[(k, k)].abs();
-            for i in k + 1..N {
-                let v = a[(i, k)].abs();
+            let mut best = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
                 if v > best {
                     best = v;
                     p = i;
@@ -88,51 +97,85 @@ impl<const N: usize> Lu<N> {
                 return None;
             }
             if p != k {
-                a.swap_rows(p, k);
+                a.swap(p, k);
                 perm.swap(p, k);
             }
-            let inv = 1.0 / a[(k, k)];
-            for i in k + 1..N {
-                let l = a[(i, k)] * inv;
-                a[(i, k)] = l;
+            let inv = 1.0 / a[k][k];
+            inv_diag[k] = inv;
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let l = row[k] * inv;
+                row[k] = l;
                 if l != 0.0 {
                     for j in k + 1..N {
-                        a[(i, j)] -= l * a[(k, j)];
+                        row[j] -= l * pivot_row[j];
                     }
                 }
             }
         }
-        Some(Self { lu: a, perm })
+        Some(Self {
+            lu: a,
+            inv_diag,
+            perm,
+        })
     }
 
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut y = SVector::<f64, N>::zeros();
+        let mut y = [0.0; N];
         for i in 0..N {
+            let row = &self.lu[i];
             let mut s = b[self.perm[i]];
             for j in 0..i {
-                s -= self.lu[(i, j)] * y[j];
+                s -= row[j] * y[j];
             }
             y[i] = s;
         }
         for i in (0..N).rev() {
+            let row = &self.lu[i];
             let mut s = y[i];
             for j in i + 1..N {
-                s -= self.lu[(i, j)] * y[j];
+                s -= row[j] * y[j];
             }
-            y[i] = s / self.lu[(i, i)];
+            y[i] = s * self.inv_diag[i];
         }
-        y
+        SVector::from(y)
     }
 }
 
-/// `I/(gamma h) - J`, factored.
-pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Lu<N>> {
+/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it seven times;
+/// for a handful of states a product with the explicit inverse (independent dot products) is
+/// several times faster than two triangular solves (a chain of dependent operations), and as
+/// accurate for these well-conditioned matrices (the diagonal dominates as `h` shrinks).
+#[derive(Clone, Copy)]
+pub(super) struct Solver<const N: usize> {
+    inv: SMatrix<f64, N, N>,
+}
+
+impl<const N: usize> Solver<N> {
+    #[inline]
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        self.inv * b
+    }
+}
+
+/// `I/(gamma h) - J`, factored and inverted; `None` if singular or not finite.
+pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Solver<N>> {
     let mut a = -jac;
     let d = 1.0 / (GAMMA * h);
     for i in 0..N {
         a[(i, i)] += d;
     }
-    Lu::new(a)
+    let lu = Lu::new(&a)?;
+    let mut inv = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        let col = lu.solve(&SVector::from_fn(|i, _| if i == j { 1.0 } else { 0.0 }));
+        inv.set_column(j, &col);
+    }
+    if inv.iter().all(|v| v.is_finite()) {
+        Some(Solver { inv })
+    } else {
+        None
+    }
 }
 
 /// The filtered defect counts as an error estimate divided by this weight.
@@ -164,7 +207,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     x: &SVector<f64, N>,
     f0: &SVector<f64, N>,
     f_t: &SVector<f64, N>,
-    lu: &Lu<N>,
+    lu: &Solver<N>,
     h: f64,
     rtol: f64,
     atol: &SVector<f64, N>,
