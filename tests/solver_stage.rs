@@ -271,3 +271,29 @@ fn external_polynomial_inputs_match_the_internal_ramp() {
     assert_eq!(b.stats().served_from_dense_output, 0);
     assert!(b.stats().steps >= 500);
 }
+
+/// An FMU state: the stage and the integrator serialized together in the middle of the stiff run
+/// (implicit method active), restored, and continued bit for bit like the original.
+#[test]
+fn stiff_run_restored_from_json_continues_bit_for_bit() {
+    let sys: Beta = stage(stiff());
+    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
+    let mut a = Integrator::new(s, 0.0, SVector::zeros());
+    for i in 1..=100u32 {
+        a.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
+    }
+    assert_eq!(a.active_method(), Method::Implicit);
+    let json = serde_json::to_string(&(&sys, &a)).unwrap();
+    let (sys_b, mut b): (Beta, Integrator<6>) = serde_json::from_str(&json).unwrap();
+    assert_eq!(sys_b, sys);
+    for i in 101..=500u32 {
+        let t = f64::from(i) * 1e-3;
+        a.integrate_to(&sys, t).unwrap();
+        b.integrate_to(&sys_b, t).unwrap();
+        for (xa, xb) in a.state().iter().zip(b.state().iter()) {
+            assert_eq!(xa.to_bits(), xb.to_bits(), "t = {t}");
+        }
+    }
+    assert_eq!(a.stats(), b.stats());
+    assert!(a.stats().method_switches >= 1);
+}
