@@ -214,3 +214,14 @@ fn the_example_runs_through_cargo() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("k_zz"));
 }
+
+#[test]
+fn out_file_for_a_single_analysis() {
+    let path = std::env::temp_dir().join(format!("stability-{}.json", std::process::id()));
+    let out = path.to_str().unwrap();
+    let printed = run_to_string(&["--system", "alpha", "--json", "--out", out]).unwrap();
+    assert!(printed.is_empty());
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    check_json(&text, "alpha", &Params::default());
+}

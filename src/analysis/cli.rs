@@ -258,7 +258,7 @@ pub fn run(args: &CliArgs, stdout: &mut dyn Write) -> Result<(), CliError> {
     let p = params_from(args)?;
     let mut file;
     let sink: &mut dyn Write = match &args.out {
-        Some(path) if !args.maps.is_empty() => {
+        Some(path) => {
             file = std::io::BufWriter::new(
                 std::fs::File::create(path)
                     .map_err(|e| CliError::Io(format!("cannot create {path}: {e}")))?,
