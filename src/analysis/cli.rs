@@ -5,7 +5,9 @@
 //!           [--map NAME:LO:HI:N[:lin|log]]... [--out FILE]
 //! ```
 //! Without `--map`: eigenvalues at the slipping equilibrium (a table, or one JSON object with
-//! `--json`). With one or two `--map`: CSV of `lambda_max` over the grid, to `--out` or stdout.
+//! `--json`). With one or two `--map`: CSV of `lambda_max` over the grid (one axis: a sweep).
+//! Output goes to `--out` if given, else to stdout. `--set` applies plain parameters first, then
+//! the scaling factors `mu_k`, `mu_c`, `mu_t`, `mu_b` to the values reached.
 
 use serde::Serialize;
 use std::fmt;
