@@ -5,6 +5,7 @@
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
+use std::sync::OnceLock;
 
 use super::variables::{self, Causality, EnumType, Initial, Kind, Slot, Variability, Variable};
 use super::{AnyCore, FmuType};
@@ -39,7 +40,19 @@ pub fn model_description_xml(system: System) -> String {
 }
 
 /// The GUID of `system`: `{8-4-4-4-12}` hex digits of SHA-256(XML with `guid=""`).
-pub fn guid(system: System) -> String {
+pub fn guid(system: System) -> &'static str {
+    // The interface is fixed at compile time, so each GUID is computed once per process: hashing
+    // the whole description on every fmi2Instantiate would dominate its cost.
+    static ALPHA: OnceLock<String> = OnceLock::new();
+    static BETA: OnceLock<String> = OnceLock::new();
+    let cell = match system {
+        System::Alpha => &ALPHA,
+        System::Beta => &BETA,
+    };
+    cell.get_or_init(|| compute_guid(system))
+}
+
+fn compute_guid(system: System) -> String {
     let digest = Sha256::digest(render(system, "").as_bytes());
     let mut b = [0u8; 16];
     b.copy_from_slice(&digest[..16]);
