@@ -36,7 +36,7 @@ fn model_summary(system: System) -> &'static str {
 
 /// The model description of `system` as XML text.
 pub fn model_description_xml(system: System) -> String {
-    render(system, &guid(system))
+    render(system, guid(system))
 }
 
 /// The GUID of `system`: `{8-4-4-4-12}` hex digits of SHA-256(XML with `guid=""`).
