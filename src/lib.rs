@@ -9,3 +9,4 @@ pub mod analysis;
 pub mod model;
 pub mod ode;
 pub mod solver;
+pub mod sweep;

@@ -1,0 +1,158 @@
+//! Native numerical-validation sweep: simulate every cell of a 2-D grid until the transients have
+//! died out and write `<a>,<b>,amplitude,lambda_max` (amplitude = peak-to-peak of `e` in m over
+//! the final window).
+//!
+//! ```text
+//! cargo run --release --example sweep -- --system beta \
+//!     --map k_i:1e4:1e7:40:log --map k_p:1e3:1e6:40:log --set k_d=200 \
+//!     --t-end 4 --window 0.5 --threads 2 --out map.csv
+//! cargo run --release --example sweep -- --system beta --set k_p=6.5e5 --set k_d=20 --measure
+//! cargo run --release --example sweep -- --scaling 100   # 100x100 beta map on 1 and 2 threads
+//! ```
+
+use motion_stage::analysis::linear_stability;
+use motion_stage::model::{Params, System};
+use motion_stage::solver::Method;
+use motion_stage::sweep::{measure, sweep, write_csv, Axis, SimSettings};
+use std::process::exit;
+use std::time::Instant;
+
+fn fail(msg: &str) -> ! {
+    eprintln!("sweep: {msg}");
+    exit(2)
+}
+
+fn num(flag: &str, v: Option<String>) -> f64 {
+    let v = v.unwrap_or_else(|| fail(&format!("{flag} needs a value")));
+    v.parse()
+        .unwrap_or_else(|_| fail(&format!("{flag}: '{v}' is not a number")))
+}
+
+fn main() {
+    let mut system = System::Beta;
+    let mut params = Params::default();
+    let mut axes: Vec<Axis> = Vec::new();
+    let mut s = SimSettings::default();
+    let mut threads = 0usize;
+    let mut out: Option<String> = None;
+    let mut single = false;
+    let mut scaling: Option<usize> = None;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        match a.as_str() {
+            "--system" => {
+                system = match args.next().as_deref() {
+                    Some("alpha") => System::Alpha,
+                    Some("beta") => System::Beta,
+                    other => fail(&format!("--system alpha|beta, got {other:?}")),
+                }
+            }
+            "--set" => {
+                let kv = args
+                    .next()
+                    .unwrap_or_else(|| fail("--set needs name=value"));
+                let (k, v) = kv
+                    .split_once('=')
+                    .unwrap_or_else(|| fail(&format!("--set '{kv}' is not name=value")));
+                let v: f64 = v
+                    .parse()
+                    .unwrap_or_else(|_| fail(&format!("--set {k}: '{v}' is not a number")));
+                params.set(k, v).unwrap_or_else(|e| fail(&e.to_string()));
+            }
+            "--map" => {
+                let spec = args.next().unwrap_or_else(|| fail("--map needs a spec"));
+                axes.push(Axis::parse(&spec).unwrap_or_else(|e| fail(&e.to_string())));
+            }
+            "--t-end" => s.t_end = num("--t-end", args.next()),
+            "--window" => s.window = num("--window", args.next()),
+            "--sample-dt" => s.sample_dt = num("--sample-dt", args.next()),
+            "--rtol" => s.rtol = num("--rtol", args.next()),
+            "--max-step" => s.max_step = num("--max-step", args.next()),
+            "--method" => {
+                let m = args.next().unwrap_or_default();
+                s.method = Method::ALL
+                    .into_iter()
+                    .find(|x| x.name() == m)
+                    .unwrap_or_else(|| fail(&format!("--method auto|dopri5|implicit, got '{m}'")));
+            }
+            "--threads" => threads = num("--threads", args.next()) as usize,
+            "--out" => out = args.next(),
+            "--measure" => single = true,
+            "--scaling" => scaling = Some(num("--scaling", args.next()) as usize),
+            other => fail(&format!("unknown argument '{other}'")),
+        }
+    }
+    params.validate().unwrap_or_else(|e| fail(&e.to_string()));
+
+    if single {
+        let m = measure(system, &params, &s).unwrap_or_else(|e| fail(&e.to_string()));
+        let lm = linear_stability(system, &params).map_or(f64::NAN, |st| st.lambda_max);
+        println!(
+            "{{\"system\":\"{}\",\"lambda_max\":{},\"amplitude\":{},\"previous_amplitude\":{},\"velocity_amplitude\":{},\"verdict\":\"{}\"}}",
+            system.name(),
+            json(lm),
+            json(m.amplitude),
+            json(m.previous_amplitude),
+            json(m.velocity_amplitude),
+            m.verdict.name()
+        );
+        return;
+    }
+
+    if let Some(n) = scaling {
+        // The issue's benchmark: beta, k_i-k_p grid, each cell run until transients die out.
+        let a = Axis::log("k_i", 1e4, 1e7, n);
+        let b = Axis::log("k_p", 1e3, 1e6, n);
+        let mut times = Vec::new();
+        for nt in [1usize, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(nt)
+                .build()
+                .unwrap_or_else(|e| fail(&e.to_string()));
+            let t0 = Instant::now();
+            let cells = pool.install(|| sweep(System::Beta, &params, &a, &b, &s));
+            let dt = t0.elapsed().as_secs_f64();
+            let per_cell = dt / cells.len() as f64;
+            println!(
+                "{n}x{n} beta map, {nt} thread(s): {dt:.2} s total, {:.3} ms per cell ({:.1} ms of \
+                 CPU per cell), t_end = {} s",
+                per_cell * 1e3,
+                per_cell * 1e3 * nt as f64,
+                s.t_end
+            );
+            times.push(dt);
+        }
+        println!("speed-up 1 -> 2 threads: {:.2}x", times[0] / times[1]);
+        return;
+    }
+
+    if axes.len() != 2 {
+        fail("give two --map axes (or --measure, or --scaling N)");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap_or_else(|e| fail(&e.to_string()));
+    let t0 = Instant::now();
+    let cells = pool.install(|| sweep(system, &params, &axes[0], &axes[1], &s));
+    eprintln!(
+        "sweep: {} cells in {:.2} s ({:.2} ms per cell)",
+        cells.len(),
+        t0.elapsed().as_secs_f64(),
+        t0.elapsed().as_secs_f64() * 1e3 / cells.len() as f64
+    );
+    let res = match &out {
+        Some(path) => std::fs::File::create(path)
+            .and_then(|f| write_csv(std::io::BufWriter::new(f), &axes[0], &axes[1], &cells)),
+        None => write_csv(std::io::stdout().lock(), &axes[0], &axes[1], &cells),
+    };
+    res.unwrap_or_else(|e| fail(&format!("cannot write output: {e}")));
+}
+
+fn json(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:e}")
+    } else {
+        "null".to_string()
+    }
+}

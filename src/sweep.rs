@@ -1,0 +1,431 @@
+//! Numerical validation of the linear analysis by simulation (Results section, Fig.
+//! NumericalValidation): run the nonlinear system from the paper's initial state until the
+//! transients have died out, then measure what is left of the tracking error.
+//!
+//! Each cell of a 2-D parameter grid is one independent simulation, so a map is computed in
+//! parallel with rayon in the current thread pool (wrap the call in `ThreadPool::install` to pick
+//! the number of threads).
+
+use nalgebra::SVector;
+use rayon::prelude::*;
+use std::fmt;
+use std::io::{self, Write};
+
+use crate::analysis::linear_stability;
+use crate::model::{Alpha, Beta, Options, Params, StageModel, System};
+use crate::solver::{Integrator, Method, Settings, SolverError};
+
+/// How long to simulate and how to judge what is left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SimSettings {
+    /// Simulated time [s]; the default initial state is at rest at the origin with `r = v_r t`.
+    pub t_end: f64,
+    /// Length of the final measurement window [s]; the window before it serves as comparison.
+    pub window: f64,
+    /// Sampling interval inside the two windows [s].
+    pub sample_dt: f64,
+    pub method: Method,
+    pub rtol: f64,
+    /// Largest internal step of the integrator [s].
+    pub max_step: f64,
+    /// Peak-to-peak error below which the state counts as settled at the fixed point [m].
+    pub settled_amplitude: f64,
+    /// The oscillation decays when the last window's amplitude is below this fraction of the
+    /// previous window's.
+    pub decay_ratio: f64,
+    /// It grows when the last window's amplitude exceeds this multiple of the previous one's.
+    pub growth_ratio: f64,
+    /// A tracking error beyond this magnitude counts as unbounded [m]; stops the run early.
+    pub divergence_limit: f64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            t_end: 4.0,
+            window: 0.5,
+            sample_dt: 1e-4,
+            method: Method::Auto,
+            rtol: 1e-6,
+            max_step: 1e-3,
+            settled_amplitude: 1e-9,
+            decay_ratio: 0.5,
+            growth_ratio: 1.5,
+            divergence_limit: 1.0,
+        }
+    }
+}
+
+/// What the simulation says about the fixed point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The oscillation dies out: the trajectory converges to the fixed point.
+    Decays,
+    /// A sustained oscillation of roughly constant amplitude (limit cycle, stick-slip, chaos).
+    Persists,
+    /// The error grows, without bound or past `divergence_limit`.
+    Grows,
+}
+
+impl Verdict {
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Decays => "decays",
+            Verdict::Persists => "persists",
+            Verdict::Grows => "grows",
+        }
+    }
+}
+
+/// The steady-state oscillation of the tracking error `e = q_t - r`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Peak-to-peak of `e` over the last window [m]; infinite when the run diverged.
+    pub amplitude: f64,
+    /// Peak-to-peak of `e` over the window before [m].
+    pub previous_amplitude: f64,
+    /// Peak-to-peak of the velocity error `e'` over the last window [m/s].
+    pub velocity_amplitude: f64,
+    pub verdict: Verdict,
+}
+
+/// One simulated time history: samples of `t`, `e`, `e'`, `e_b` (beta's bearing error).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct History {
+    pub t: Vec<f64>,
+    pub e: Vec<f64>,
+    pub e_dot: Vec<f64>,
+    pub e_b: Vec<f64>,
+}
+
+/// Why a simulation could not run at all (an invalid parameter set).
+#[derive(Clone, Debug, PartialEq)]
+pub enum SweepError {
+    Params(crate::model::ParamError),
+    Axis(String),
+    Settings(String),
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SweepError::Params(e) => write!(f, "{e}"),
+            SweepError::Axis(s) => write!(f, "bad axis: {s}"),
+            SweepError::Settings(s) => write!(f, "bad sweep settings: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+impl SimSettings {
+    fn check(&self) -> Result<(), SweepError> {
+        let ok = self.t_end.is_finite()
+            && self.window > 0.0
+            && 2.0 * self.window <= self.t_end
+            && self.sample_dt > 0.0
+            && self.sample_dt <= self.window
+            && self.rtol > 0.0
+            && self.max_step > 0.0;
+        if ok {
+            Ok(())
+        } else {
+            Err(SweepError::Settings(format!(
+                "need 0 < sample_dt <= window, 2 window <= t_end, rtol > 0, max_step > 0 \
+                 (got {self:?})"
+            )))
+        }
+    }
+}
+
+/// The three error signals of a stage at `(t, x)`.
+fn errors<const N: usize, S: StageModel<N>>(s: &S, t: f64, x: &SVector<f64, N>) -> [f64; 3] {
+    let o = s.outputs(t, x);
+    [o.e, o.e_dot, o.e_b]
+}
+
+/// Runs `stage` from rest at the origin (the paper's `x*`) and calls `sample(t, [e, e', e_b])`
+/// at `t_from, t_from + dt, ..., t_end`. Returns `false` when the run stopped early (solver
+/// failure or `|e| > limit`).
+fn run<const N: usize, S: StageModel<N>>(
+    stage: &S,
+    s: &SimSettings,
+    t_from: f64,
+    mut sample: impl FnMut(f64, [f64; 3]),
+) -> bool {
+    let mut settings = Settings::with_nominals(s.method, s.rtol, &stage.state_nominals());
+    settings.max_step = s.max_step;
+    settings.max_steps = u64::MAX;
+    let mut integ = Integrator::new(settings, 0.0, SVector::<f64, N>::zeros());
+    let n = ((s.t_end - t_from) / s.sample_dt).round() as usize;
+    let step = |integ: &mut Integrator<N>, t: f64| -> Result<(), SolverError> {
+        integ.integrate_to(stage, t)
+    };
+    if t_from > 0.0 && step(&mut integ, t_from).is_err() {
+        return false;
+    }
+    for k in 0..=n {
+        let t = if k == n {
+            s.t_end
+        } else {
+            t_from + k as f64 * s.sample_dt
+        };
+        if t > integ.t() && step(&mut integ, t).is_err() {
+            return false;
+        }
+        let e = errors(stage, t, &integ.state());
+        if !e.iter().all(|v| v.is_finite()) || e[0].abs() > s.divergence_limit {
+            return false;
+        }
+        sample(t, e);
+    }
+    true
+}
+
+/// [`run`] for the system named by `system`, after validating `p`.
+fn run_system(
+    system: System,
+    p: &Params,
+    s: &SimSettings,
+    t_from: f64,
+    sample: &mut dyn FnMut(f64, [f64; 3]),
+) -> Result<bool, SweepError> {
+    p.validate().map_err(SweepError::Params)?;
+    Ok(match system {
+        System::Alpha => run(&Alpha::new(*p, Options::default()), s, t_from, sample),
+        System::Beta => run(&Beta::new(*p, Options::default()), s, t_from, sample),
+    })
+}
+
+/// Min and max of `e` and `e'` over a window.
+#[derive(Clone, Copy)]
+struct Range {
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+impl Range {
+    const EMPTY: Range = Range {
+        lo: [f64::INFINITY; 2],
+        hi: [f64::NEG_INFINITY; 2],
+    };
+    fn add(&mut self, v: [f64; 2]) {
+        for ((lo, hi), x) in self.lo.iter_mut().zip(self.hi.iter_mut()).zip(v) {
+            *lo = lo.min(x);
+            *hi = hi.max(x);
+        }
+    }
+    fn span(&self, i: usize) -> f64 {
+        (self.hi[i] - self.lo[i]).max(0.0)
+    }
+}
+
+/// Simulates `system` with parameters `p` and measures the steady-state oscillation of `e`.
+pub fn measure(system: System, p: &Params, s: &SimSettings) -> Result<Measurement, SweepError> {
+    s.check()?;
+    let t_mid = s.t_end - s.window;
+    let t_from = s.t_end - 2.0 * s.window;
+    let mut prev = Range::EMPTY;
+    let mut last = Range::EMPTY;
+    let mut collect = |t: f64, e: [f64; 3]| {
+        if t < t_mid {
+            prev.add([e[0], e[1]]);
+        } else {
+            last.add([e[0], e[1]]);
+        }
+    };
+    let finished = run_system(system, p, s, t_from, &mut collect)?;
+    if !finished {
+        return Ok(Measurement {
+            amplitude: f64::INFINITY,
+            previous_amplitude: prev.span(0),
+            velocity_amplitude: f64::INFINITY,
+            verdict: Verdict::Grows,
+        });
+    }
+    let (a1, a2) = (prev.span(0), last.span(0));
+    let verdict = if a2 <= s.settled_amplitude || a2 < s.decay_ratio * a1 {
+        Verdict::Decays
+    } else if a2 > s.growth_ratio * a1 {
+        Verdict::Grows
+    } else {
+        Verdict::Persists
+    };
+    Ok(Measurement {
+        amplitude: a2,
+        previous_amplitude: a1,
+        velocity_amplitude: last.span(1),
+        verdict,
+    })
+}
+
+/// Samples `e`, `e'`, `e_b` every `dt` from 0 to `t_end` (stops early on divergence).
+pub fn simulate(
+    system: System,
+    p: &Params,
+    t_end: f64,
+    dt: f64,
+    method: Method,
+    rtol: f64,
+) -> Result<History, SweepError> {
+    let s = SimSettings {
+        t_end,
+        window: t_end / 2.0,
+        sample_dt: dt,
+        method,
+        rtol,
+        divergence_limit: f64::INFINITY,
+        ..SimSettings::default()
+    };
+    s.check()?;
+    let mut h = History::default();
+    let mut collect = |t: f64, e: [f64; 3]| {
+        h.t.push(t);
+        h.e.push(e[0]);
+        h.e_dot.push(e[1]);
+        h.e_b.push(e[2]);
+    };
+    run_system(system, p, &s, 0.0, &mut collect)?;
+    Ok(h)
+}
+
+/// One axis of a map: a parameter name (FMU spelling) and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+impl Axis {
+    pub fn linear(name: &str, lo: f64, hi: f64, n: usize) -> Self {
+        let values = (0..n)
+            .map(|k| {
+                if n == 1 {
+                    lo
+                } else {
+                    lo + (hi - lo) * k as f64 / (n - 1) as f64
+                }
+            })
+            .collect();
+        Self {
+            name: name.to_string(),
+            values,
+        }
+    }
+
+    /// `n` values from `lo` to `hi` equally spaced in `log10` (both > 0).
+    pub fn log(name: &str, lo: f64, hi: f64, n: usize) -> Self {
+        let mut a = Self::linear(name, lo.log10(), hi.log10(), n);
+        a.values.iter_mut().for_each(|v| *v = 10f64.powf(*v));
+        a
+    }
+
+    /// Parses `name:lo:hi:n:lin|log`, the grammar of the `stability` example's `--map`.
+    pub fn parse(spec: &str) -> Result<Self, SweepError> {
+        let f: Vec<&str> = spec.split(':').collect();
+        let bad = || SweepError::Axis(format!("'{spec}' is not name:lo:hi:n:lin|log"));
+        if f.len() != 5 || Params::default().get(f[0]).is_none() {
+            return Err(bad());
+        }
+        let lo: f64 = f[1].parse().map_err(|_| bad())?;
+        let hi: f64 = f[2].parse().map_err(|_| bad())?;
+        let n: usize = f[3].parse().map_err(|_| bad())?;
+        if n == 0 || !lo.is_finite() || !hi.is_finite() {
+            return Err(bad());
+        }
+        match f[4] {
+            "lin" | "linear" => Ok(Self::linear(f[0], lo, hi, n)),
+            "log" if lo > 0.0 && hi > 0.0 => Ok(Self::log(f[0], lo, hi, n)),
+            _ => Err(bad()),
+        }
+    }
+}
+
+/// One cell of a map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cell {
+    pub a: f64,
+    pub b: f64,
+    /// Peak-to-peak of `e` over the final window [m] (infinite: diverged; NaN: invalid cell).
+    pub amplitude: f64,
+    /// Largest real part at the slipping equilibrium [1/s] (NaN where the analysis has none).
+    pub lambda_max: f64,
+    pub verdict: Option<Verdict>,
+}
+
+/// Simulates every `(a, b)` of the grid (`b` varies fastest) in parallel in the current rayon
+/// pool; other parameters come from `base`. An invalid cell gives NaN, not an error, so one bad
+/// corner does not sink a map.
+pub fn sweep(system: System, base: &Params, a: &Axis, b: &Axis, s: &SimSettings) -> Vec<Cell> {
+    let pairs: Vec<(f64, f64)> = a
+        .values
+        .iter()
+        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut p = *base;
+            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
+            let m = if named {
+                measure(system, &p, s).ok()
+            } else {
+                None
+            };
+            let lambda_max = if named {
+                linear_stability(system, &p).map_or(f64::NAN, |st| st.lambda_max)
+            } else {
+                f64::NAN
+            };
+            Cell {
+                a: x,
+                b: y,
+                amplitude: m.map_or(f64::NAN, |m| m.amplitude),
+                lambda_max,
+                verdict: m.map(|m| m.verdict),
+            }
+        })
+        .collect()
+}
+
+/// Writes `<a>,<b>,amplitude,lambda_max` with a header line.
+pub fn write_csv(mut w: impl Write, a: &Axis, b: &Axis, cells: &[Cell]) -> io::Result<()> {
+    writeln!(w, "{},{},amplitude,lambda_max", a.name, b.name)?;
+    for c in cells {
+        writeln!(
+            w,
+            "{:e},{:e},{:e},{:e}",
+            c.a, c.b, c.amplitude, c.lambda_max
+        )?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axis_parse_matches_constructors() {
+        let a = Axis::parse("k_p:1e3:1e7:5:log").unwrap();
+        assert_eq!(a.name, "k_p");
+        let want = [1e3, 1e4, 1e5, 1e6, 1e7];
+        for (v, w) in a.values.iter().zip(want) {
+            assert!((v / w - 1.0).abs() < 1e-12);
+        }
+        let l = Axis::parse("k_d:0:100:3:lin").unwrap();
+        assert_eq!(l.values, vec![0.0, 50.0, 100.0]);
+        assert!(Axis::parse("nope:1:2:3:lin").is_err());
+        assert!(Axis::parse("k_p:0:2:3:log").is_err());
+        assert!(Axis::parse("k_p:1:2:x:lin").is_err());
+    }
+
+    #[test]
+    fn bad_settings_are_rejected() {
+        let s = SimSettings {
+            window: 3.0,
+            ..SimSettings::default()
+        };
+        assert!(measure(System::Alpha, &Params::default(), &s).is_err());
+    }
+}
