@@ -1,0 +1,155 @@
+"""Runs of the MotionStage FMUs through FMPy's Co-Simulation interface, for the figures, the
+Dask sweep and their tests.
+
+One `FmuRunner` loads an FMU once and runs it many times (fmi2Reset between runs). A run starts
+from the paper's initial state (stage at rest at the origin, r = v_r t), steps with a fixed
+communication step, records the tracking errors, and stops early (``ok = False``) when the FMU
+reports an error or the error leaves ``divergence_limit`` - the way an unbounded oscillation
+ends.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+DEFAULT_OUTPUTS = ("e", "e_dot", "e_b", "v_b", "v_t")
+
+
+@dataclass
+class Run:
+    """Samples of one run; ``ok`` is False when it stopped before ``t_end``."""
+
+    t: np.ndarray
+    values: dict[str, np.ndarray]
+    ok: bool
+    lambda_max: float
+    message: str = ""
+    params: dict[str, float] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.values[name]
+
+
+class FmuRunner:
+    """An FMU extracted once, instantiated once, reset between runs."""
+
+    def __init__(self, fmu_path: str, instance_name: str = "run"):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.path = fmu_path
+        self.md = read_model_description(fmu_path)
+        self.unzipdir = extract(fmu_path)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.system = "beta" if "k_FI" in self.vr else "alpha"
+        self.fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.fmu.instantiate()
+        self.fresh = True
+
+    def close(self):
+        try:
+            self.fmu.terminate()
+        except Exception:
+            pass
+        try:
+            self.fmu.freeInstance()
+        except Exception:
+            pass
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def run(
+        self,
+        params: dict[str, float],
+        t_end: float,
+        dt: float,
+        outputs=DEFAULT_OUTPUTS,
+        divergence_limit: float = 1.0,
+        rel_tol: float | None = 1e-6,
+        t_record: float = 0.0,
+    ) -> Run:
+        """Simulates ``t_end`` seconds; records samples with ``t >= t_record``."""
+        fmu = self.fmu
+        if not self.fresh:
+            fmu.reset()
+        self.fresh = False
+        outputs = [o for o in outputs if o in self.vr]
+        settings = dict(params)
+        if rel_tol is not None and "rel_tol" in self.vr:
+            settings.setdefault("rel_tol", rel_tol)
+        names = [k for k in settings]
+        unknown = [k for k in names if k not in self.vr]
+        if unknown:
+            raise KeyError(f"{os.path.basename(self.path)} has no variable(s) {unknown}")
+        fmu.setReal([self.vr[k] for k in names], [float(settings[k]) for k in names])
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        lam = float("nan")
+        if "lambda_max" in self.vr:
+            lam = fmu.getReal([self.vr["lambda_max"]])[0]
+        refs = [self.vr[o] for o in outputs]
+        n = int(round(t_end / dt))
+        k0 = int(np.ceil(t_record / dt - 1e-9))
+        t = np.arange(k0, n + 1) * dt
+        data = np.full((len(t), len(refs)), np.nan)
+        ok, message = True, ""
+        row = 0
+        if k0 == 0:
+            data[0] = fmu.getReal(refs)
+            row = 1
+        e_index = outputs.index("e") if "e" in outputs else None
+        for k in range(n):
+            try:
+                fmu.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+            except Exception as exc:  # fmi2Error/Discard: the run ends here
+                ok, message = False, f"stopped at t = {k * dt:.6g} s: {exc}"
+                break
+            if k + 1 >= k0:
+                vals = fmu.getReal(refs)
+                data[row] = vals
+                row += 1
+                if e_index is not None and not abs(vals[e_index]) <= divergence_limit:
+                    ok, message = False, f"|e| > {divergence_limit} m at t = {(k + 1) * dt:.6g} s"
+                    break
+        values = {o: data[:row, i] for i, o in enumerate(outputs)}
+        return Run(t=t[:row], values=values, ok=ok, lambda_max=lam, message=message, params=dict(params))
+
+
+def peak_to_peak(x: np.ndarray) -> float:
+    return float(np.max(x) - np.min(x)) if len(x) else float("nan")
+
+
+def measure(run: Run, t_end: float, window: float) -> tuple[float, float]:
+    """Peak-to-peak of e over [t_end - window, t_end] and over the window before, as the native
+    sweep (src/sweep.rs) defines them; infinite when the run did not finish."""
+    if not run.ok:
+        return float("inf"), float("nan")
+    t, e = run.t, run["e"]
+    last = e[t >= t_end - window - 1e-12]
+    prev = e[(t >= t_end - 2 * window - 1e-12) & (t < t_end - window - 1e-12)]
+    return peak_to_peak(last), peak_to_peak(prev)
+
+
+def fmu_from_bytes(data: bytes, name: str) -> str:
+    """Writes FMU bytes to a private temporary file (for workers that do not share a disk)."""
+    d = tempfile.mkdtemp(prefix="motion-stage-fmu-")
+    path = os.path.join(d, name)
+    with open(path, "wb") as f:
+        f.write(data)
+    return path

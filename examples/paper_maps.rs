@@ -1,0 +1,286 @@
+//! Writes every stability map and root locus that the Results-section figures need, as CSV files
+//! for `examples/paper_figures.py`:
+//!
+//! ```text
+//! cargo run --release --example paper_maps -- --out target/paper_maps [--grid 160] [--sim-grid 30]
+//! ```
+//!
+//! Each map file has a leading "family" column (the parameter that distinguishes the curves of
+//! one figure, e.g. `v_r`) followed by the two axes and `lambda_max` (NaN where no slipping
+//! equilibrium exists). The numerical-validation maps add the simulated `amplitude` (peak-to-peak
+//! of the tracking error over the final window, from [`motion_stage::sweep`]).
+
+use motion_stage::analysis::linear_stability;
+use motion_stage::model::{Params, System};
+use motion_stage::sweep::{sweep, Axis, SimSettings};
+use rayon::prelude::*;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::process::exit;
+use std::time::Instant;
+
+fn fail(msg: &str) -> ! {
+    eprintln!("paper_maps: {msg}");
+    exit(2)
+}
+
+fn with(base: &Params, changes: &[(&str, f64)]) -> Params {
+    let mut p = *base;
+    for (k, v) in changes {
+        p.set(k, *v).unwrap_or_else(|e| fail(&e.to_string()));
+    }
+    p
+}
+
+/// `lambda_max` over the grid (`b` fastest), in parallel.
+fn lambda_map(system: System, base: &Params, a: &Axis, b: &Axis) -> Vec<f64> {
+    let pairs: Vec<(f64, f64)> = a
+        .values
+        .iter()
+        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut p = *base;
+            if p.set(&a.name, x).is_err() || p.set(&b.name, y).is_err() {
+                return f64::NAN;
+            }
+            linear_stability(system, &p).map_or(f64::NAN, |s| s.lambda_max)
+        })
+        .collect()
+}
+
+struct Out {
+    dir: PathBuf,
+}
+
+impl Out {
+    fn create(&self, name: &str) -> BufWriter<File> {
+        let path = self.dir.join(name);
+        let f = File::create(&path)
+            .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", path.display())));
+        BufWriter::new(f)
+    }
+
+    /// One CSV holding one map per family value: `family,system,a,b,lambda_max`.
+    fn family_maps(
+        &self,
+        name: &str,
+        family: &str,
+        cases: &[(System, f64, Params)],
+        a: &Axis,
+        b: &Axis,
+    ) {
+        let mut w = self.create(name);
+        let res = (|| -> std::io::Result<()> {
+            writeln!(w, "{family},system,{},{},lambda_max", a.name, b.name)?;
+            for (system, fv, base) in cases {
+                let lm = lambda_map(*system, base, a, b);
+                let mut k = 0;
+                for &x in &a.values {
+                    for &y in &b.values {
+                        writeln!(w, "{fv:e},{},{x:e},{y:e},{:e}", system.name(), lm[k])?;
+                        k += 1;
+                    }
+                }
+            }
+            w.flush()
+        })();
+        res.unwrap_or_else(|e| fail(&format!("writing {name}: {e}")));
+        eprintln!("paper_maps: wrote {name}");
+    }
+}
+
+fn main() {
+    let mut dir = PathBuf::from("target/paper_maps");
+    let mut n = 160usize;
+    let mut n_sim = 30usize;
+    let mut t_end = SimSettings::default().t_end;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut val = |flag: &str| {
+            args.next()
+                .unwrap_or_else(|| fail(&format!("{flag} needs a value")))
+        };
+        match a.as_str() {
+            "--out" => dir = PathBuf::from(val("--out")),
+            "--grid" => n = val("--grid").parse().unwrap_or_else(|_| fail("--grid N")),
+            "--sim-grid" => {
+                n_sim = val("--sim-grid")
+                    .parse()
+                    .unwrap_or_else(|_| fail("--sim-grid N"))
+            }
+            "--t-end" => {
+                t_end = val("--t-end")
+                    .parse()
+                    .unwrap_or_else(|_| fail("--t-end seconds"))
+            }
+            other => fail(&format!("unknown argument '{other}'")),
+        }
+    }
+    std::fs::create_dir_all(&dir)
+        .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", dir.display())));
+    let out = Out { dir: dir.clone() };
+    let d = Params::default();
+    let pd = with(&d, &[("k_i", 0.0)]);
+    let kp = Axis::log("k_p", 1e2, 1e7, n);
+    let kd = Axis::log("k_d", 1e-1, 1e4, n);
+    let both = |base: &Params, fv: f64| vec![(System::Alpha, fv, *base), (System::Beta, fv, *base)];
+    let t0 = Instant::now();
+
+    // Fig. stabilityAreaPD2D: PD (k_i = 0) at v_r = 10 mm/s.
+    out.family_maps("pd_region.csv", "v_r", &both(&pd, d.v_r), &kp, &kd);
+
+    // Fig. stabilityAreaPD3DAlongv0: the PD region as v_r varies (v_s / sqrt(2) is the worst case
+    // of Eq. extremeSigma for alpha).
+    let vrs = [0.002, 0.005, 0.01, d.v_s / 2f64.sqrt(), 0.02, 0.03, 0.05];
+    let cases: Vec<_> = vrs
+        .iter()
+        .flat_map(|&v| both(&with(&pd, &[("v_r", v)]), v))
+        .collect();
+    let kp_c = Axis::log("k_p", 1e2, 1e7, n / 2);
+    let kd_c = Axis::log("k_d", 1e-1, 1e4, n / 2);
+    out.family_maps("pd_region_vr.csv", "v_r", &cases, &kp_c, &kd_c);
+
+    // Fig. PIDstabilityComparison: k_i against k_p and k_d at v_r = 10 mm/s and in the decoupled
+    // case |v_r| >> v_s (v_r = 100 v_s makes rho_f = exp(-1e4), i.e. 0).
+    let v_far = 100.0 * d.v_s;
+    let ki = Axis::log("k_i", 1e3, 1e8, n);
+    let mut cases = both(&d, d.v_r);
+    cases.extend(both(&with(&d, &[("v_r", v_far)]), v_far));
+    out.family_maps("pid_ki_kp.csv", "v_r", &cases, &ki, &kp);
+    out.family_maps("pid_ki_kd.csv", "v_r", &cases, &ki, &kd);
+
+    // Fig. stabilityAreaPD3DAlongki: the k_p-k_d region as k_i varies.
+    let kis = [0.0, 1e5, 1e6, 3e6, 1e7];
+    let cases: Vec<_> = kis
+        .iter()
+        .flat_map(|&k| both(&with(&d, &[("k_i", k)]), k))
+        .collect();
+    out.family_maps("pid_region_ki.csv", "k_i", &cases, &kp_c, &kd_c);
+
+    // Fig. stabilityAreaPD3DAlongfi: beta's k_p-k_d region as mu_k and mu_c vary.
+    let mus = [0.1, 0.3, 1.0, 3.0, 10.0];
+    let cases: Vec<_> = mus
+        .iter()
+        .map(|&m| (System::Beta, m, with(&d, &[("k_FI", m * d.k_fi)])))
+        .collect();
+    out.family_maps("fi_mu_k.csv", "mu_k", &cases, &kp_c, &kd_c);
+    let mucs = [0.25, 1.0, 4.0, 16.0, 64.0];
+    let cases: Vec<_> = mucs
+        .iter()
+        .map(|&m| (System::Beta, m, with(&d, &[("c_FI", m * d.c_fi)])))
+        .collect();
+    out.family_maps("fi_mu_c.csv", "mu_c", &cases, &kp_c, &kd_c);
+
+    // Fig. designParamStability: k_FI-c_FI and m_t-m_b maps of beta with the default gains
+    // (axes in physical units; the figure divides by the defaults to show mu).
+    let k_fi = Axis::log("k_FI", 0.1 * d.k_fi, 10.0 * d.k_fi, n);
+    let c_fi = Axis::log("c_FI", 0.1 * d.c_fi, 100.0 * d.c_fi, n);
+    out.family_maps(
+        "design_kc.csv",
+        "k_i",
+        &[(System::Beta, d.k_i, d)],
+        &k_fi,
+        &c_fi,
+    );
+    let m_t = Axis::log("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n);
+    let m_b = Axis::log("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n);
+    out.family_maps(
+        "design_mass.csv",
+        "k_i",
+        &[(System::Beta, d.k_i, d)],
+        &m_t,
+        &m_b,
+    );
+
+    // Fig. massStability: the m_t-m_b region as k_i and as mu_c vary.
+    let m_t_c = Axis::log("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n / 2);
+    let m_b_c = Axis::log("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n / 2);
+    let cases: Vec<_> = [1e5, 3e5, 1e6, 3e6]
+        .iter()
+        .map(|&k| (System::Beta, k, with(&d, &[("k_i", k)])))
+        .collect();
+    out.family_maps("mass_ki.csv", "k_i", &cases, &m_t_c, &m_b_c);
+    let cases: Vec<_> = [0.25, 1.0, 4.0, 16.0]
+        .iter()
+        .map(|&m| (System::Beta, m, with(&d, &[("c_FI", m * d.c_fi)])))
+        .collect();
+    out.family_maps("mass_mu_c.csv", "mu_c", &cases, &m_t_c, &m_b_c);
+
+    // Fig. locusAlpha: eigenvalues along k_p and along k_d (k_i = 1e6).
+    root_locus(&out, &d, 400);
+    eprintln!(
+        "paper_maps: analysis maps done in {:.1} s",
+        t0.elapsed().as_secs_f64()
+    );
+
+    // Fig. NumericalValidation: simulated beta maps with the analytic lambda_max of each cell.
+    if n_sim > 0 {
+        let s = SimSettings {
+            t_end,
+            ..SimSettings::default()
+        };
+        let ki_s = Axis::log("k_i", 1e4, 1e7, n_sim);
+        let kp_s = Axis::log("k_p", 1e3, 1e6, n_sim);
+        let kd_s = Axis::log("k_d", 1.0, 1e4, n_sim);
+        for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
+            let t1 = Instant::now();
+            let cells = sweep(System::Beta, &d, &ki_s, b, &s);
+            let path: &Path = &dir.join(name);
+            let f = File::create(path).unwrap_or_else(|e| fail(&e.to_string()));
+            motion_stage::sweep::write_csv(BufWriter::new(f), &ki_s, b, &cells)
+                .unwrap_or_else(|e| fail(&e.to_string()));
+            eprintln!(
+                "paper_maps: wrote {name} ({} cells, {:.1} s)",
+                cells.len(),
+                t1.elapsed().as_secs_f64()
+            );
+        }
+    }
+}
+
+/// `system,path,k_p,k_d,omega_n,index,re,im,stable` for every eigenvalue along two paths: `k_p`
+/// from 1e3 to 1e7 N/m (k_d default) and `k_d` from 1 to 1e4 N s/m (k_p default).
+fn root_locus(out: &Out, d: &Params, n: usize) {
+    let mut w = out.create("root_locus.csv");
+    let res = (|| -> std::io::Result<()> {
+        writeln!(w, "system,path,k_p,k_d,omega_n,index,re,im,stable")?;
+        for system in [System::Alpha, System::Beta] {
+            let m = match system {
+                System::Alpha => d.m_alpha(),
+                System::Beta => d.m_t,
+            };
+            for path in ["k_p", "k_d"] {
+                for k in 0..n {
+                    let f = k as f64 / (n - 1) as f64;
+                    let (k_p, k_d) = if path == "k_p" {
+                        (10f64.powf(3.0 + 4.0 * f), d.k_d)
+                    } else {
+                        (d.k_p, 10f64.powf(4.0 * f))
+                    };
+                    let p = with(d, &[("k_p", k_p), ("k_d", k_d)]);
+                    let Ok(st) = linear_stability(system, &p) else {
+                        continue;
+                    };
+                    let omega_n = (k_p / m).sqrt();
+                    for (i, ev) in st.eigenvalues.iter().enumerate() {
+                        writeln!(
+                            w,
+                            "{},{path},{k_p:e},{k_d:e},{omega_n:e},{i},{:e},{:e},{}",
+                            system.name(),
+                            ev.re,
+                            ev.im,
+                            st.stable as u8
+                        )?;
+                    }
+                }
+            }
+        }
+        w.flush()
+    })();
+    res.unwrap_or_else(|e| fail(&format!("writing root_locus.csv: {e}")));
+    eprintln!("paper_maps: wrote root_locus.csv");
+}
