@@ -86,16 +86,20 @@ pub struct Measurement {
     pub previous_amplitude: f64,
     /// Peak-to-peak of the velocity error `e'` over the last window [m/s].
     pub velocity_amplitude: f64,
+    /// Smallest `|v|` of the sliding body over the last window [m/s]: near 0 means stick-slip.
+    pub min_sliding_speed: f64,
     pub verdict: Verdict,
 }
 
-/// One simulated time history: samples of `t`, `e`, `e'`, `e_b` (beta's bearing error).
+/// One simulated time history: samples of `t`, `e`, `e'`, `e_b` (beta's bearing error) and the
+/// sliding body's velocity `v` (alpha: `v_t`, beta: `v_b`; where the friction acts).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct History {
     pub t: Vec<f64>,
     pub e: Vec<f64>,
     pub e_dot: Vec<f64>,
     pub e_b: Vec<f64>,
+    pub v: Vec<f64>,
 }
 
 /// Why a simulation could not run at all (an invalid parameter set).
@@ -138,20 +142,20 @@ impl SimSettings {
     }
 }
 
-/// The three error signals of a stage at `(t, x)`.
-fn errors<const N: usize, S: StageModel<N>>(s: &S, t: f64, x: &SVector<f64, N>) -> [f64; 3] {
+/// `[e, e', e_b, v]` of a stage at `(t, x)`.
+fn errors<const N: usize, S: StageModel<N>>(s: &S, t: f64, x: &SVector<f64, N>) -> [f64; 4] {
     let o = s.outputs(t, x);
-    [o.e, o.e_dot, o.e_b]
+    [o.e, o.e_dot, o.e_b, x[S::V_INDEX]]
 }
 
-/// Runs `stage` from rest at the origin (the paper's `x*`) and calls `sample(t, [e, e', e_b])`
+/// Runs `stage` from rest at the origin (the paper's `x*`) and calls `sample(t, [e, e', e_b, v])`
 /// at `t_from, t_from + dt, ..., t_end`. Returns `false` when the run stopped early (solver
 /// failure or `|e| > limit`).
 fn run<const N: usize, S: StageModel<N>>(
     stage: &S,
     s: &SimSettings,
     t_from: f64,
-    mut sample: impl FnMut(f64, [f64; 3]),
+    mut sample: impl FnMut(f64, [f64; 4]),
 ) -> bool {
     let mut settings = Settings::with_nominals(s.method, s.rtol, &stage.state_nominals());
     settings.max_step = s.max_step;
@@ -188,7 +192,7 @@ fn run_system(
     p: &Params,
     s: &SimSettings,
     t_from: f64,
-    sample: &mut dyn FnMut(f64, [f64; 3]),
+    sample: &mut dyn FnMut(f64, [f64; 4]),
 ) -> Result<bool, SweepError> {
     p.validate().map_err(SweepError::Params)?;
     Ok(match system {
@@ -227,11 +231,13 @@ pub fn measure(system: System, p: &Params, s: &SimSettings) -> Result<Measuremen
     let t_from = s.t_end - 2.0 * s.window;
     let mut prev = Range::EMPTY;
     let mut last = Range::EMPTY;
-    let mut collect = |t: f64, e: [f64; 3]| {
+    let mut min_speed = f64::INFINITY;
+    let mut collect = |t: f64, e: [f64; 4]| {
         if t < t_mid {
             prev.add([e[0], e[1]]);
         } else {
             last.add([e[0], e[1]]);
+            min_speed = min_speed.min(e[3].abs());
         }
     };
     let finished = run_system(system, p, s, t_from, &mut collect)?;
@@ -240,6 +246,7 @@ pub fn measure(system: System, p: &Params, s: &SimSettings) -> Result<Measuremen
             amplitude: f64::INFINITY,
             previous_amplitude: prev.span(0),
             velocity_amplitude: f64::INFINITY,
+            min_sliding_speed: 0.0,
             verdict: Verdict::Grows,
         });
     }
@@ -255,6 +262,7 @@ pub fn measure(system: System, p: &Params, s: &SimSettings) -> Result<Measuremen
         amplitude: a2,
         previous_amplitude: a1,
         velocity_amplitude: last.span(1),
+        min_sliding_speed: min_speed,
         verdict,
     })
 }
@@ -279,11 +287,12 @@ pub fn simulate(
     };
     s.check()?;
     let mut h = History::default();
-    let mut collect = |t: f64, e: [f64; 3]| {
+    let mut collect = |t: f64, e: [f64; 4]| {
         h.t.push(t);
         h.e.push(e[0]);
         h.e_dot.push(e[1]);
         h.e_b.push(e[2]);
+        h.v.push(e[3]);
     };
     run_system(system, p, &s, 0.0, &mut collect)?;
     Ok(h)
