@@ -219,8 +219,13 @@ impl Range {
             *hi = hi.max(x);
         }
     }
+    /// `max - min`; NaN for an empty window.
     fn span(&self, i: usize) -> f64 {
-        (self.hi[i] - self.lo[i]).max(0.0)
+        if self.lo[i] > self.hi[i] {
+            f64::NAN
+        } else {
+            self.hi[i] - self.lo[i]
+        }
     }
 }
 
