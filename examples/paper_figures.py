@@ -366,8 +366,8 @@ def fig_numerical_validation(maps, out, amp_threshold):
         conv = np.where(np.isnan(amp), np.nan, (amp < amp_threshold).astype(float))
         ax.contour(a, b, conv.T, levels=[0.5], colors="cyan", linewidths=1.4, linestyles="--")
         log_axes(ax, "k_i", yname)
-        ax.set_title(f"simulated (System β); cyan dashed: encloses amplitude < {amp_threshold * 1e9:g} nm",
-                     fontsize=9)
+        ax.set_title(f"simulated; cyan dashed: encloses amplitude < {amp_threshold * 1e9:g} nm; "
+                     "white: diverged (|e| > 1 m)", fontsize=9)
     fig.suptitle("Numerical validation, System β ($k_d$ = 200 N·s/m top, $k_p$ = 2e4 N/m bottom; other values default)",
                  fontsize=10)
     fig.tight_layout()
@@ -424,7 +424,9 @@ class Fmus:
             r.close()
 
 
-def plot_velocity_cases(ax, fmus, system, cases, signal, ylim, t_n_end=T_N_END):
+def plot_velocity_cases(ax, fmus, system, cases, signal, ylim, t_n_end=T_N_END, log_ax=None):
+    """Velocity error [mm/s] over t_n; on `log_ax` also |error| on a log scale, where a slowly
+    growing small oscillation and a decaying one are told apart."""
     for name, p, c, ls in cases:
         wn = omega_n(system, p)
         t_end = t_n_end / wn
@@ -432,9 +434,15 @@ def plot_velocity_cases(ax, fmus, system, cases, signal, ylim, t_n_end=T_N_END):
         y = run["e_dot"] if signal == "e_dot" else run["v_b"] - D["v_r"]
         lab = name + ("" if run.ok else " (diverged)")
         ax.plot(run.t * wn, y * 1e3, color=c, ls=ls, lw=1.1, label=lab)
+        if log_ax is not None:
+            log_ax.semilogy(run.t * wn, np.maximum(np.abs(y) * 1e3, 1e-9), color=c, ls=ls, lw=0.9, label=lab)
     ax.set_ylim(*ylim)
     ax.set_xlim(0, t_n_end)
     ax.set_xlabel("$t_n = \\omega_n t$ [-]")
+    if log_ax is not None:
+        log_ax.set_xlim(0, t_n_end)
+        log_ax.set_ylim(1e-7, 1e2)
+        log_ax.set_xlabel("$t_n = \\omega_n t$ [-]")
 
 
 def fig_velocity_gains(fmus, out):
@@ -458,13 +466,18 @@ def fig_velocity_gains(fmus, out):
 
 
 def fig_velocity_scaling(fmus, out):
-    fig, axes = plt.subplots(2, 1, figsize=(9, 7))
-    plot_velocity_cases(axes[0], fmus, "beta", MU_KC_CASES, "e_dot", (-40, 40))
-    axes[0].set_title("System β, isolator scaling $\\mu_k$, $\\mu_c$", fontsize=10)
-    plot_velocity_cases(axes[1], fmus, "beta", MU_TB_CASES, "e_dot", (-40, 40))
-    axes[1].set_title("System β, mass scaling $\\mu_t$, $\\mu_b$ ($\\omega_n$ uses each case's $m_t$)", fontsize=10)
-    for ax in axes:
+    fig, axes = plt.subplots(2, 2, figsize=(14, 7.5))
+    plot_velocity_cases(axes[0, 0], fmus, "beta", MU_KC_CASES, "e_dot", (-40, 40), log_ax=axes[0, 1])
+    axes[0, 0].set_title("System β, isolator scaling $\\mu_k$, $\\mu_c$", fontsize=10)
+    plot_velocity_cases(axes[1, 0], fmus, "beta", MU_TB_CASES, "e_dot", (-40, 40), log_ax=axes[1, 1])
+    axes[1, 0].set_title("System β, mass scaling $\\mu_t$, $\\mu_b$ ($\\omega_n$ uses each case's $m_t$)",
+                         fontsize=10)
+    for ax in axes[:, 0]:
         ax.set_ylabel("$\\dot\\epsilon$ [mm/s]")
+    for ax in axes[:, 1]:
+        ax.set_ylabel("$|\\dot\\epsilon|$ [mm/s], log scale")
+        ax.set_title("the same, log scale: decaying cases fall to the floor", fontsize=10)
+    for ax in axes.flat:
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
     fig.suptitle("Velocity errors for the scaling cases ($v_r$ = 10 mm/s, default gains), FMUs via FMPy", fontsize=10)
