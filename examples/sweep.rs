@@ -110,14 +110,17 @@ fn main() {
                 .build()
                 .unwrap_or_else(|e| fail(&e.to_string()));
             let t0 = Instant::now();
+            let c0 = cpu_seconds();
             let cells = pool.install(|| sweep(System::Beta, &params, &a, &b, &s));
             let dt = t0.elapsed().as_secs_f64();
+            let cpu = cpu_seconds() - c0;
             let per_cell = dt / cells.len() as f64;
             println!(
-                "{n}x{n} beta map, {nt} thread(s): {dt:.2} s total, {:.3} ms per cell ({:.1} ms of \
-                 CPU per cell), t_end = {} s",
+                "{n}x{n} beta map, {nt} thread(s): {dt:.2} s wall, {:.3} ms wall per cell, \
+                 {:.3} ms CPU per cell, CPU/wall {:.2}, t_end = {} s",
                 per_cell * 1e3,
-                per_cell * 1e3 * nt as f64,
+                cpu / cells.len() as f64 * 1e3,
+                cpu / dt,
                 s.t_end
             );
             times.push(dt);
@@ -155,4 +158,18 @@ fn json(x: f64) -> String {
     } else {
         "null".to_string()
     }
+}
+
+/// User + system CPU time of this process [s] (all threads), from /proc/self/stat (Linux, clock
+/// ticks of 10 ms), to read the benchmark on a busy machine where wall time also counts other
+/// processes. NaN where /proc is not available.
+fn cpu_seconds() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    (ticks(11) + ticks(12)) / 100.0
 }
