@@ -149,6 +149,23 @@ pub fn default_run_svg(beta: bool) -> String {
     svg
 }
 
+/// `html` with a "Pictures" section (schematic and default run of `beta`'s system) inserted
+/// before `</body>` (appended when there is none): the one call fmu-build needs.
+pub fn with_pictures(html: &str, beta: bool) -> String {
+    let section = format!(
+        "<h2>Pictures</h2>\n<figure>{}<figcaption>Schematic of System {}.</figcaption></figure>\n\
+         <figure>{}<figcaption>Default run (default parameters, r = v_r t, 2 s), computed when \
+         the FMU was built.</figcaption></figure>\n",
+        schematic_svg(beta),
+        if beta { "beta" } else { "alpha" },
+        default_run_svg(beta)
+    );
+    match html.rfind("</body>") {
+        Some(i) => format!("{}{section}{}", &html[..i], &html[i..]),
+        None => format!("{html}{section}"),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,6 +180,17 @@ mod tests {
                 (x.parse().expect("x"), y.parse().expect("y"))
             })
             .collect()
+    }
+
+    #[test]
+    fn pictures_go_before_the_end_of_the_body() {
+        let html = with_pictures("<html><body><p>x</p></body></html>", true);
+        let body_end = html.find("</body>").unwrap();
+        let pics = html.find("<h2>Pictures</h2>").unwrap();
+        assert!(html.find("<p>x</p>").unwrap() < pics && pics < body_end);
+        assert_eq!(html.matches("<svg").count(), 2);
+        assert!(html.contains("k_FI"), "beta's schematic");
+        assert!(with_pictures("plain", false).starts_with("plain<h2>Pictures</h2>"));
     }
 
     #[test]
