@@ -62,9 +62,9 @@ def test_lambda_max_agrees(both):
 
 
 def test_amplitudes_agree(both):
-    # Same integrator inside the FMU, but stepped in 1e-4 s communication steps there and in
-    # one call per sample natively: amplitudes of a settled oscillation agree to a few 1e-3;
-    # decaying transients are compared against the size of the oscillating cells.
+    # The same integrator runs inside the FMU, landing on the same sample times (1e-4 s
+    # communication steps there, one integrate_to per sample natively): amplitudes agree to
+    # rounding; cells still decaying are compared against the size of the oscillating ones.
     (_, rn), (_, rd) = both
     big = max(r[2] for r in rn if math.isfinite(r[2]))
     assert big > 1e-6
@@ -72,4 +72,4 @@ def test_amplitudes_agree(both):
         if not math.isfinite(a[2]):
             assert not math.isfinite(b[2]), (a, b)
             continue
-        assert math.isclose(a[2], b[2], rel_tol=0.02, abs_tol=1e-3 * big), (a, b)
+        assert math.isclose(a[2], b[2], rel_tol=1e-4, abs_tol=1e-6 * big), (a, b)
