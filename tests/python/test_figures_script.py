@@ -1,0 +1,37 @@
+"""The figure pipeline end to end on coarse grids: paper_maps writes every CSV the figures read,
+and paper_figures turns them and the FMU runs into one PNG per Results figure."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+FMU_DIR = Path(os.environ.get("MOTION_STAGE_FMU_DIR", REPO / "target" / "fmu"))
+PNGS = ["numerical_validation", "pd_region", "pd_region_vr", "pid_comparison", "pid_region_ki",
+        "root_locus_alpha", "root_locus_beta", "fi_mu_k", "fi_mu_c", "design_maps", "mass_evolution",
+        "velocity_error_gains", "velocity_error_scaling", "phase_portraits", "limit_cycle_comparison"]
+
+
+def test_every_figure_is_written(tmp_path):
+    pytest.importorskip("matplotlib", reason="tests/python/requirements-figures.txt not installed")
+    for name in ("MotionStageAlpha.fmu", "MotionStageBeta.fmu"):
+        if not (FMU_DIR / name).is_file():
+            pytest.fail(f"{FMU_DIR / name} is missing: build it with `cargo run --release -p fmu-build`")
+    maps, out = tmp_path / "maps", tmp_path / "figures"
+    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "paper_maps", "--",
+                    "--out", str(maps), "--grid", "24", "--sim-grid", "4", "--t-end", "1"],
+                   cwd=REPO, check=True)
+    csvs = sorted(p.name for p in maps.iterdir())
+    assert len(csvs) == 14, csvs
+    subprocess.run([sys.executable, str(REPO / "examples" / "paper_figures.py"), "--maps", str(maps),
+                    "--fmu-dir", str(FMU_DIR), "--out", str(out)], cwd=REPO, check=True)
+    for name in PNGS:
+        png = out / f"{name}.png"
+        assert png.is_file(), name
+        data = png.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20_000, (name, len(data))
