@@ -1,14 +1,15 @@
 //! Integrators for any [`OdeSystem`] with a fixed-size state. Nothing here knows of friction.
 //!
 //! - [`Method::Explicit`]: Dormand-Prince 5(4) with FSAL, PI step size control and its 4th-order
-//!   dense output.
+//!   dense output, whose mid-step defect also checks each step (robust at kinks of `f`).
 //! - [`Method::Implicit`]: RODAS4, an L-stable, stiffly accurate Rosenbrock method of order 4(3)
-//!   with the analytic Jacobian (one LU per step; Jacobian reused after a rejected step) and a
-//!   3rd-order dense output.
+//!   with the analytic Jacobian (one LU per step; Jacobian and `df/dt` reused after a rejected
+//!   step) and a 3rd-order dense output, checked by its filtered mid-step defect.
 //! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, RODAS4 while it is (the rule is
 //!   documented on [`Integrator`]).
 //!
-//! Everything lives on the stack: no allocation per step.
+//! `rtol`/`atol` aim at the global error (see [`Settings`]). Everything lives on the stack: no
+//! allocation per step (tests/solver_alloc.rs counts them).
 
 mod dopri5;
 mod rodas4;
@@ -22,7 +23,8 @@ use crate::ode::OdeSystem;
 /// Which integration method `integrate_to` uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Method {
-    /// Starts explicit, switches to the implicit method when stiffness is detected and back.
+    /// Starts explicit, switches to the implicit method when stiffness is detected and back
+    /// (the rule is documented on [`Integrator`]).
     #[default]
     Auto,
     /// Dormand-Prince 5(4).
@@ -57,6 +59,11 @@ impl Method {
 }
 
 /// Integrator settings. `atol` is per component (from the state nominals times `rtol`, usually).
+///
+/// `rtol` and `atol` are targets for the global error, not the local error per step: each method
+/// keeps its local error estimate below a fraction of them (see `LOCAL_TOL_FRACTION` in the
+/// method modules), chosen so that the paper's runs, lightly damped oscillations over hundreds of
+/// periods among them, stay within 10 `rtol` of their signal ranges.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Settings<const N: usize> {
     pub method: Method,
@@ -373,7 +380,7 @@ impl<const N: usize> Integrator<N> {
         sys: &S,
         t_end: f64,
     ) -> Result<(), SolverError> {
-        if !t_end.is_finite() || t_end < self.t {
+        if !t_end.is_finite() || !self.t.is_finite() || t_end < self.t {
             return Err(SolverError::InvalidTarget { t: self.t, t_end });
         }
         if t_end == self.t {
@@ -487,7 +494,7 @@ impl<const N: usize> Integrator<N> {
             Active::Implicit => 4.0,
         };
         let (rtol, atol) = (self.settings.rtol, &self.settings.atol);
-        let sk = scale(&self.xn, &self.xn, rtol, atol);
+        let sk = weights(&self.xn, &self.xn, rtol, atol);
         let dnf = err_norm(&self.fxn, &sk);
         let dny = err_norm(&self.xn, &sk);
         let span = t_end - self.tn;
@@ -549,17 +556,19 @@ impl<const N: usize> Integrator<N> {
             h_prop,
             t_end,
         } = *step;
-        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
-        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol);
-        self.stats.rhs_evals += 6;
+        let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
+        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+        let auto = self.settings.method == Method::Auto;
+        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, auto);
+        self.stats.rhs_evals += dopri5::RHS_PER_STEP;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac11 = err.powf(PI_EXPO);
+        let ln_err = err.ln();
         if err <= 1.0 {
-            let fac =
-                (fac11 / self.err_old.powf(PI_BETA) / SAFE).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+            let fac = ((PI_EXPO * ln_err - PI_BETA * self.err_old.ln()).exp() / SAFE)
+                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
             let mut h_new = h / fac;
             if self.rejected_last {
                 h_new = h_new.min(h);
@@ -570,7 +579,7 @@ impl<const N: usize> Integrator<N> {
                 kind: Active::Explicit,
                 t0: self.tn,
                 h,
-                c: dopri5::dense(&self.xn, &tr, h),
+                c: tr.dense,
             });
             self.tn = t_new;
             self.xn = tr.x1;
@@ -593,7 +602,7 @@ impl<const N: usize> Integrator<N> {
             }
             Ok(true)
         } else {
-            self.h = h / (1.0 / FAC_MIN).min(fac11 / SAFE);
+            self.h = h / (1.0 / FAC_MIN).min((PI_EXPO * ln_err).exp() / SAFE);
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             Ok(false)
@@ -631,7 +640,8 @@ impl<const N: usize> Integrator<N> {
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
         };
-        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let k = 1.0 / rodas4::LOCAL_TOL_FRACTION;
+        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
         let tr = rodas4::trial(
             sys,
             self.tn,
@@ -643,12 +653,12 @@ impl<const N: usize> Integrator<N> {
             rtol,
             &atol,
         );
-        self.stats.rhs_evals += 5;
+        self.stats.rhs_evals += rodas4::RHS_PER_STEP;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac = (err.powf(0.25) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        let fac = (err.sqrt().sqrt() / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
             self.h = h / fac;
             self.stats.rejected_steps += 1;
@@ -662,7 +672,7 @@ impl<const N: usize> Integrator<N> {
         }
         let mut fac = fac;
         if !self.first_step {
-            let pred = (self.h_old / h) * (err * err / self.err_old).powf(0.25) / SAFE;
+            let pred = (self.h_old / h) * (err * err / self.err_old).sqrt().sqrt() / SAFE;
             fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
         }
         let mut h_new = h / fac;
@@ -682,7 +692,7 @@ impl<const N: usize> Integrator<N> {
             kind: Active::Implicit,
             t0: self.tn,
             h,
-            c: rodas4::dense(&self.xn, &tr),
+            c: tr.dense,
         });
         self.tn = t_new;
         self.xn = tr.x1;
@@ -754,9 +764,9 @@ fn finite_m<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
     m.iter().all(|a| a.is_finite())
 }
 
-/// Error weights `atol_i + rtol max(|x0_i|, |x1_i|)` (Hairer's `sk`).
+/// Inverse error weights `1 / (atol_i + rtol max(|x0_i|, |x1_i|))` (Hairer's `1 / sk`).
 #[inline]
-fn scale<const N: usize>(
+fn weights<const N: usize>(
     x0: &SVector<f64, N>,
     x1: &SVector<f64, N>,
     rtol: f64,
@@ -765,22 +775,24 @@ fn scale<const N: usize>(
     SVector::from_fn(|i, _| {
         let s = atol[i] + rtol * x0[i].abs().max(x1[i].abs());
         if s > 0.0 {
-            s
+            1.0 / s
         } else {
-            f64::MIN_POSITIVE
+            1.0 / f64::MIN_POSITIVE
         }
     })
 }
 
-/// Weighted RMS norm `sqrt(mean((e_i / sk_i)^2))`.
+/// Weighted mean square `mean((e_i w_i)^2)`.
 #[inline]
-fn err_norm<const N: usize>(e: &SVector<f64, N>, sk: &SVector<f64, N>) -> f64 {
-    let s: f64 = e
-        .iter()
-        .zip(sk.iter())
-        .map(|(a, b)| (a / b) * (a / b))
-        .sum();
-    (s / N as f64).sqrt()
+fn wms<const N: usize>(e: &SVector<f64, N>, w: &SVector<f64, N>) -> f64 {
+    let s: f64 = e.iter().zip(w.iter()).map(|(a, b)| (a * b) * (a * b)).sum();
+    s / N as f64
+}
+
+/// Weighted RMS norm `sqrt(mean((e_i w_i)^2))`.
+#[inline]
+fn err_norm<const N: usize>(e: &SVector<f64, N>, w: &SVector<f64, N>) -> f64 {
+    wms(e, w).sqrt()
 }
 
 /// Serializes an `f64` that may be infinite (`max_step`): JSON has no infinity.

@@ -3,10 +3,17 @@
 //! with a 3rd-order dense output. One LU of `I/(gamma h) - J` per step, no Newton iteration: the
 //! right choice for a handful of states. Written in the `U_i` variables of Hairer's code:
 //! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`.
+//!
+//! The embedded estimate controls the end point only; between the end points the dense output
+//! can be off by far more than the tolerance on long steps. So each trial also measures the
+//! mid-step defect of the dense output, `h (u' - f(t + h/2, u))`, filtered by
+//! `(I - gamma h J)^-1` (Shampine's filter: on stiff components the raw defect is the
+//! interpolation error times `h lambda`; filtered it is about the error itself), and the step is
+//! judged by the larger of the two estimates.
 
 use nalgebra::{SMatrix, SVector};
 
-use super::{err_norm, finite, scale};
+use super::{err_norm, finite, weights};
 use crate::ode::OdeSystem;
 
 const GAMMA: f64 = 0.25;
@@ -53,25 +60,34 @@ const DD33: f64 = 0.164_308_432_089_247_8e2;
 const DD34: f64 = 0.247_672_251_141_838_6e2;
 const DD35: f64 = -0.659_438_912_571_687_2e1;
 
-/// Pivoted LU of a small fixed-size matrix, on the stack.
+/// Pivoted LU of a small fixed-size matrix, on the stack, row-major, with the reciprocals of
+/// the pivots (the solves multiply instead of divide: they sit on the step's critical path).
 #[derive(Clone, Copy)]
 pub(super) struct Lu<const N: usize> {
-    lu: SMatrix<f64, N, N>,
+    lu: [[f64; N]; N],
+    inv_diag: [f64; N],
     perm: [usize; N],
 }
 
 impl<const N: usize> Lu<N> {
     /// `None` when a pivot is zero or not finite.
-    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+    pub fn new(m: &SMatrix<f64, N, N>) -> Option<Self> {
+        let mut a = [[0.0; N]; N];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = m[(i, j)];
+            }
+        }
         let mut perm = [0usize; N];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
+        let mut inv_diag = [0.0; N];
         for k in 0..N {
             let mut p = k;
-            let mut best = a[(k, k)].abs();
-            for i in k + 1..N {
-                let v = a[(i, k)].abs();
+            let mut best = a[k][k].abs();
+            for (i, row) in a.iter().enumerate().skip(k + 1) {
+                let v = row[k].abs();
                 if v > best {
                     best = v;
                     p = i;
@@ -81,62 +97,109 @@ impl<const N: usize> Lu<N> {
                 return None;
             }
             if p != k {
-                a.swap_rows(p, k);
+                a.swap(p, k);
                 perm.swap(p, k);
             }
-            let inv = 1.0 / a[(k, k)];
-            for i in k + 1..N {
-                let l = a[(i, k)] * inv;
-                a[(i, k)] = l;
+            let inv = 1.0 / a[k][k];
+            inv_diag[k] = inv;
+            let pivot_row = a[k];
+            for row in a.iter_mut().skip(k + 1) {
+                let l = row[k] * inv;
+                row[k] = l;
                 if l != 0.0 {
                     for j in k + 1..N {
-                        a[(i, j)] -= l * a[(k, j)];
+                        row[j] -= l * pivot_row[j];
                     }
                 }
             }
         }
-        Some(Self { lu: a, perm })
+        Some(Self {
+            lu: a,
+            inv_diag,
+            perm,
+        })
     }
 
     pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut y = SVector::<f64, N>::zeros();
+        let mut y = [0.0; N];
         for i in 0..N {
+            let row = &self.lu[i];
             let mut s = b[self.perm[i]];
             for j in 0..i {
-                s -= self.lu[(i, j)] * y[j];
+                s -= row[j] * y[j];
             }
             y[i] = s;
         }
         for i in (0..N).rev() {
+            let row = &self.lu[i];
             let mut s = y[i];
             for j in i + 1..N {
-                s -= self.lu[(i, j)] * y[j];
+                s -= row[j] * y[j];
             }
-            y[i] = s / self.lu[(i, i)];
+            y[i] = s * self.inv_diag[i];
         }
-        y
+        SVector::from(y)
     }
 }
 
-/// `I/(gamma h) - J`, factored.
-pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Lu<N>> {
+/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it seven times;
+/// for a handful of states a product with the explicit inverse (independent dot products) is
+/// several times faster than two triangular solves (a chain of dependent operations), and as
+/// accurate for these well-conditioned matrices (the diagonal dominates as `h` shrinks).
+#[derive(Clone, Copy)]
+pub(super) struct Solver<const N: usize> {
+    inv: SMatrix<f64, N, N>,
+}
+
+impl<const N: usize> Solver<N> {
+    #[inline]
+    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
+        self.inv * b
+    }
+}
+
+/// `I/(gamma h) - J`, factored and inverted; `None` if singular or not finite.
+pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Solver<N>> {
     let mut a = -jac;
     let d = 1.0 / (GAMMA * h);
     for i in 0..N {
         a[(i, i)] += d;
     }
-    Lu::new(a)
+    let lu = Lu::new(&a)?;
+    let mut inv = SMatrix::<f64, N, N>::zeros();
+    for j in 0..N {
+        let col = lu.solve(&SVector::from_fn(|i, _| if i == j { 1.0 } else { 0.0 }));
+        inv.set_column(j, &col);
+    }
+    if inv.iter().all(|v| v.is_finite()) {
+        Some(Solver { inv })
+    } else {
+        None
+    }
 }
+
+/// The filtered defect counts as an error estimate divided by this weight.
+pub(super) const DEFECT_WEIGHT: f64 = 2.0;
+
+/// The local error per step is held to this fraction of the user's tolerance: on long, lightly
+/// damped oscillations (System beta at the defaults) the global error grows to some 20 to 30
+/// local errors, and the tolerance is meant for the global error.
+pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 5.0;
+
+/// Right-hand side calls per trial step.
+pub(super) const RHS_PER_STEP: u64 = 6;
 
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
-    u: [SVector<f64, N>; 5],
-    /// Weighted RMS of the difference between the order-4 and order-3 solutions.
+    /// Dense output coefficients, see [`eval`].
+    pub dense: [SVector<f64, N>; 5],
+    /// Weighted RMS of the difference between the order-4 and order-3 solutions, or of the
+    /// weighted filtered defect if larger.
     pub err: f64,
 }
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
-/// factored iteration matrix for this `h`. Five right-hand side calls.
+/// factored iteration matrix for this `h`. Six right-hand side calls.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -144,7 +207,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     x: &SVector<f64, N>,
     f0: &SVector<f64, N>,
     f_t: &SVector<f64, N>,
-    lu: &Lu<N>,
+    lu: &Solver<N>,
     h: f64,
     rtol: f64,
     atol: &SVector<f64, N>,
@@ -164,31 +227,28 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let f = sys.rhs(t + h, &x6);
     let e = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
     let x1 = x6 + e;
-    let err = if finite(&x1) {
-        err_norm(&e, &scale(x, &x1, rtol, atol))
+    let c2 = u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25;
+    let c3 = u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35;
+    // At s = 1/2: u = (c0 + c1 + (c2 + c3/2)/2) / 2 and h u' = c1 - c0 + c3/4.
+    let u_mid = (x + x1 + (c2 + c3 * 0.5) * 0.5) * 0.5;
+    let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
+    let defect = f_mid * h - (x1 - x + c3 * 0.25);
+    let filtered = lu.solve(&defect) * (hi / GAMMA);
+    let err = if finite(&x1) && finite(&filtered) {
+        let w = weights(x, &x1, rtol, atol);
+        err_norm(&e, &w).max(err_norm(&filtered, &w) / DEFECT_WEIGHT)
     } else {
         f64::NAN
     };
     Trial {
         x1,
-        u: [u1, u2, u3, u4, u5],
+        dense: [*x, x1, c2, c3, SVector::zeros()],
         err,
     }
 }
 
-/// Dense output over an accepted step:
-/// `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`; `c4` is unused.
-pub(super) fn dense<const N: usize>(x: &SVector<f64, N>, tr: &Trial<N>) -> [SVector<f64, N>; 5] {
-    let [u1, u2, u3, u4, u5] = &tr.u;
-    [
-        *x,
-        tr.x1,
-        u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25,
-        u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35,
-        SVector::zeros(),
-    ]
-}
-
+/// Dense output over a step from `t0`: `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`;
+/// `c4` is unused.
 #[inline]
 pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
     let s1 = 1.0 - s;
