@@ -196,3 +196,26 @@ def test_retuning_k_d_destabilises_beta(instance_factory):
     inst.fmu.doStep(1e-3, 1e-3)
     assert not inst.fmu.getBoolean([inst.vr["linearly_stable"]])[0]
     assert inst.get("lambda_max")[0] > 0
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_variable_communication_step_sizes(system, instance_factory):
+    # canHandleVariableCommunicationStepSize: steps between 0.1 ms and 7 ms in random order
+    # land exactly on the requested points and match the reference sampled there.
+    rng = np.random.default_rng(3)
+    hs = rng.uniform(1e-4, 7e-3, size=300)
+    grid = np.concatenate([[0.0], np.cumsum(hs)])
+    inst = instance_factory(system)
+    inst.setup(rel_tol=1e-9, **ref.LIMIT_CYCLE_GAINS)
+    xs = [states(inst, system)]
+    for t, h in zip(grid[:-1], hs):
+        inst.fmu.doStep(t, h)
+        xs.append(states(inst, system))
+    stage = ref.Stage(system, ref.LIMIT_CYCLE_GAINS)
+    sol = stage.integrate(0.0, grid[-1], stage.x0(), t_eval=grid)
+    err = scaled_error(system, as_result(system, grid, xs), as_result(system, grid, sol.y.T),
+                       window=(0.0, 0.5))
+    # Limit-cycle gains (the hard case) on the well-determined window [0, 0.5] s: the bound
+    # of test_simulation's limit-cycle test, 2e-4 nominal.
+    assert max(err.values()) < 2e-4, err
+    assert inst.fmu.getRealStatus(2) == pytest.approx(grid[-1], rel=1e-15)

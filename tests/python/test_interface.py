@@ -333,3 +333,30 @@ def test_output_derivatives_after_a_step(system, instance_factory):
     for name, a, b in zip(names, ders, d_ref):
         # Same state, same formulas: rounding only (see test_me_derivatives_equal_reference_rhs).
         assert a == pytest.approx(b, rel=1e-9, abs=1e-9 * (abs(b) + 1e-3)), name
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_directional_derivative_with_respect_to_inputs(system, instance_factory):
+    # External reference mode: the right-hand side is linear in r, r_dot, r_ddot and F_ext,
+    # so central differences of the reference are exact up to rounding.
+    inst = me_instance(system, instance_factory, reference_source="external")
+    names, der_vrs = state_order(inst)
+    order = ref.STATE_NAMES[system]
+    perm = [order.index(n) for n in names]
+    x = np.array([dict(q_t=1e-4, q_b=1.2e-4, v_t=0.01, v_b=0.011, z=1e-6, e_int=1e-6)[n]
+                  for n in order])
+    set_states(inst, [x[order.index(n)] for n in names])
+    u0 = dict(r=2e-4, r_dot=0.01, r_ddot=0.3, F_ext=0.5)
+    inst.fmu.setReal([inst.vr[n] for n in u0], list(u0.values()))
+    for name, step in [("r", 1e-6), ("r_dot", 1e-4), ("r_ddot", 1e-2), ("F_ext", 1e-2)]:
+        def rhs(delta):
+            u = dict(u0)
+            u[name] += delta
+            st = ref.Stage(system, reference=lambda _t: (u["r"], u["r_dot"], u["r_ddot"]),
+                           f_ext=lambda _t: u["F_ext"])
+            return np.array(st.rhs(0.0, x))[perm]
+
+        fd = (rhs(step) - rhs(-step)) / (2 * step)
+        col = np.array(inst.fmu.getDirectionalDerivative(der_vrs, [inst.vr[name]], [1.0]))
+        assert np.allclose(col, fd, rtol=1e-7, atol=1e-7 * np.max(np.abs(fd))), (name, col, fd)
+        assert np.max(np.abs(fd)) > 0  # every input acts on some derivative

@@ -116,3 +116,22 @@ def test_every_internal_solver_reproduces_the_default_run(system):
         res = aligned(run_fmu(system, "CoSimulation", dict(solver=item)), reference)
         err = scaled_error(system, res, reference)
         assert max(err.values()) < 5e-5, (item, err)
+
+
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_out_of_the_box_settings(system, fmi_type):
+    # What a user gets with no options at all: DefaultExperiment (0 .. 2 s, step 1 ms,
+    # tolerance 1e-6, which FMPy hands to the FMU in CS and to CVode in ME).
+    reference = reference_run(system, "default")
+    res = simulate_fmu(str(fmu_file(system)), fmi_type=fmi_type, output=ref.STATE_NAMES[system])
+    # FMPy records at most 1000 intervals, i.e. every 2 ms here: pick those reference samples.
+    idx = np.rint(res["time"] / DT).astype(int)
+    assert np.allclose(res["time"], reference["time"][idx], rtol=0, atol=1e-9)
+    assert res["time"][-1] == pytest.approx(T_END)
+    err = scaled_error(system, {n: res[n] for n in res.dtype.names},
+                       {n: v[idx] for n, v in reference.items()})
+    # At a relative tolerance of 1e-6 the global error in the stick phase at the start can
+    # reach several 1e-4 nominal (CVode measured 6.5e-4 on beta's z, i.e. 1.5 nm); 5e-3
+    # nominal (5 um, 50 um/s, 12 nm of bristle) is what such a run is good for.
+    assert max(err.values()) < 5e-3, err
