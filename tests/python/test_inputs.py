@@ -12,6 +12,8 @@ from runs import scaled_error
 D, T_MOVE, T0_MOVE = 5e-3, 0.3, 0.05  # a 5 mm move in 0.3 s starting at 50 ms
 S_CURVE = ref.s_curve(D, T_MOVE, T0_MOVE)
 JERK = ref.s_curve_jerk(D, T_MOVE, T0_MOVE)
+# The FMU's internal tolerance in the comparisons, as in test_simulation.
+RTOL = 1e-9
 
 
 def states(inst, system):
@@ -60,13 +62,13 @@ def held_reference_run(system, grid, params=None):
 def test_external_s_curve_matches_reference(system, instance_factory):
     h, n = 1e-3, 600
     inst = instance_factory(system)
-    inst.setup(reference_source="external")
+    inst.setup(reference_source="external", rel_tol=RTOL)
     t, xs = cs_loop(inst, system, h, n, lambda k, t: set_reference_inputs(inst, t))
     xs_ref = held_reference_run(system, t)
     err = scaled_error(system, as_result(system, t, xs), as_result(system, t, xs_ref))
-    # Same inputs on both sides (held over each step); the FMU's default integrator settings
-    # must stay within 5e-5 nominal of a rtol 1e-11 solution, the bound of the default run
-    # (test_simulation explains it; measured here: <= 1.4e-7).
+    # Same inputs on both sides (held over each step), the FMU at rel_tol 1e-9: within 5e-5
+    # nominal of a rtol 1e-11 solution, the bound of the default run (test_simulation
+    # explains it).
     assert max(err.values()) < 5e-5, err
     # The move itself happened: the table ends within 1 % of the 5 mm target, and r_ref shows
     # the external reference, not the internal ramp.
@@ -85,7 +87,7 @@ def test_input_interpolation_reduces_error(system, instance_factory):
     errs, runs = {}, {}
     for interpolate in (False, True):
         inst = instance_factory(system, name=f"{system}-interp-{interpolate}")
-        inst.setup(reference_source="external")
+        inst.setup(reference_source="external", rel_tol=RTOL)
         _, xs = cs_loop(inst, system, h, n, lambda k, t: set_reference_inputs(inst, t, interpolate))
         runs[interpolate] = as_result(system, grid, xs)
         e = scaled_error(system, runs[interpolate], exact_res, names=["q_t", "v_t", "e_int"])
@@ -122,7 +124,7 @@ def test_plant_only_with_external_pid(system, instance_factory):
     v_r = ref.DEFAULTS["v_r"]
     iv = 2 if system == "beta" else 1  # index of v_t in the state vector
     inst = instance_factory(system)
-    inst.setup(use_internal_controller=False)
+    inst.setup(use_internal_controller=False, rel_tol=RTOL)
     ctl = {"I": 0.0}
 
     def before_fmu(k, t):
@@ -160,7 +162,7 @@ def test_gains_retuned_between_steps(system, instance_factory):
     h = 1e-3
     new = dict(k_p=4e4, k_i=2e6, k_d=300.0)
     inst = instance_factory(system)
-    inst.setup()
+    inst.setup(rel_tol=RTOL)
     lam0 = inst.get("lambda_max")[0]
 
     def before(k, t):
@@ -206,7 +208,7 @@ def test_variable_communication_step_sizes(system, instance_factory):
     hs = rng.uniform(1e-4, 7e-3, size=300)
     grid = np.concatenate([[0.0], np.cumsum(hs)])
     inst = instance_factory(system)
-    inst.setup(rel_tol=1e-9, **ref.LIMIT_CYCLE_GAINS)
+    inst.setup(rel_tol=RTOL, **ref.LIMIT_CYCLE_GAINS)
     xs = [states(inst, system)]
     for t, h in zip(grid[:-1], hs):
         inst.fmu.doStep(t, h)

@@ -79,7 +79,7 @@ def test_limit_cycle_run_matches_reference(system, fmi_type):
     # Stick-slip amplifies small differences at each transition from sticking to slipping
     # (the state error jumps there, mostly in z), so the trajectories are compared on
     # [0, 0.5] s, the first cycles, where two SciPy runs at rtol 1e-9 and 1e-11 agree to 2e-6
-    # nominal and the FMUs measured <= 2.2e-5 nominal (beta, CS): bound 2e-4 nominal ...
+    # nominal and the FMUs measured <= 7.2e-6 nominal (beta, ME): bound 2e-4 nominal ...
     err = scaled_error(system, res, reference, window=(0.0, 0.5))
     assert max(err.values()) < 2e-4, err
     # ... and over the last second by the limit cycle's amplitude, which does not depend on the
