@@ -448,3 +448,48 @@ def test_printf_directives_in_instance_name_are_harmless(system):
                 assert name in r.message, r.message
         print("CHILD-OK")
     """)
+
+
+# --- more misuse, each with the variable or value it must name -----------------------------
+
+MISUSE_AFTER_INIT = [
+    ("set an output (state) in step mode", "fmi2SetReal", lambda i: (vrs(i.vr["q_t"]), 1, reals(1.0)), ["q_t"]),
+    ("set a calculated parameter", "fmi2SetReal", lambda i: (vrs(i.vr["lambda_max"]), 1, reals(1.0)), ["lambda_max"]),
+    ("Integer access to a Real", "fmi2SetInteger", lambda i: (vrs(i.vr["k_p"]), 1, (c_int * 1)(5)), ["k_p"]),
+    ("input derivative of order 2", "fmi2SetRealInputDerivatives",
+     lambda i: (vrs(i.vr["F_ext"]), 1, (c_int * 1)(2), reals(1.0)), [("F_ext", 2.0), "order"]),
+    ("input derivative of a parameter", "fmi2SetRealInputDerivatives",
+     lambda i: (vrs(i.vr["k_p"]), 1, (c_int * 1)(1), reals(1.0)), ["k_p"]),
+    ("output derivative of order 2", "fmi2GetRealOutputDerivatives",
+     lambda i: (vrs(i.vr["q_t"]), 1, (c_int * 1)(2), reals(0.0)), [("q_t", 2.0), "order"]),
+    ("cancelStep without asynchronous steps", "fmi2CancelStep", lambda i: (), ["CancelStep"]),
+]
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+@pytest.mark.parametrize("what,fname,args,needles", MISUSE_AFTER_INIT,
+                         ids=[m[0] for m in MISUSE_AFTER_INIT])
+def test_more_misuse_after_initialization(system, what, fname, args, needles, instance_factory):
+    inst = initialized(instance_factory, system)
+    inst.fmu.doStep(0.0, H)
+    inst.clear_logs()
+    assert_error(inst, inst.call(fname, *args(inst)), *needles)
+    assert_resettable(inst)
+
+
+MISUSE_BEFORE_INIT = [
+    ("reference_source", "fmi2SetInteger", (c_int * 1)(9), 9.0),
+    ("solver", "fmi2SetInteger", (c_int * 1)(0), 0.0),
+    ("rel_tol", "fmi2SetReal", reals(0.0), 0.0),
+    ("max_step", "fmi2SetReal", reals(-1.0), -1.0),
+]
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+@pytest.mark.parametrize("name,fname,value,number", MISUSE_BEFORE_INIT,
+                         ids=[m[0] for m in MISUSE_BEFORE_INIT])
+def test_option_out_of_range(system, name, fname, value, number, instance_factory):
+    inst = instance_factory(system)
+    inst.fmu.setupExperiment(startTime=0.0)
+    assert_error(inst, inst.call(fname, vrs(inst.vr[name]), 1, value), (name, number))
+    assert_resettable(inst)

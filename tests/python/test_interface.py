@@ -360,3 +360,24 @@ def test_directional_derivative_with_respect_to_inputs(system, instance_factory)
         col = np.array(inst.fmu.getDirectionalDerivative(der_vrs, [inst.vr[name]], [1.0]))
         assert np.allclose(col, fd, rtol=1e-7, atol=1e-7 * np.max(np.abs(fd))), (name, col, fd)
         assert np.max(np.abs(fd)) > 0  # every input acts on some derivative
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_me_gains_tunable_in_event_mode_only(system, instance_factory):
+    from ctypes import c_double, c_uint
+
+    inst = me_instance(system, instance_factory)
+    vr = (c_uint * 1)(inst.vr["k_d"])
+    # Continuous-time mode: a tunable parameter may not change (FMI 2.0, ME state machine).
+    assert inst.call("fmi2SetReal", vr, 1, (c_double * 1)(1e3)) == 3
+    assert any("k_d" in m for m in inst.errors())
+    inst.clear_logs()
+    inst.fmu.enterEventMode()
+    assert inst.call("fmi2SetReal", vr, 1, (c_double * 1)(1e3)) == 0, inst.errors()
+    # lambda_max follows the retune (beta with k_d = 1e3 is unstable, NOTES.md).
+    lam_ref, lam_abs = slipping_lambda_max(system, dict(k_d=1e3))
+    lam = inst.get("lambda_max")[0]
+    assert abs(lam - lam_ref) <= 1e-6 * lam_abs + 1e-9, (lam, lam_ref)
+    inst.fmu.newDiscreteStates()
+    inst.fmu.enterContinuousTimeMode()
+    assert inst.get("k_d") == [1e3]
