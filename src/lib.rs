@@ -13,3 +13,4 @@ pub mod instance;
 pub mod model;
 pub mod ode;
 pub mod solver;
+pub mod sweep;
