@@ -112,11 +112,20 @@ def fig_pd_region(maps, out):
         ax.set_title(f"{SYS[sysname]}: stable PD gains ($k_i$ = 0, $v_r$ = 10 mm/s)")
         ax.text(0.03, 0.95, "shaded: stable, red: $\\lambda_{max}$ = 0", transform=ax.transAxes,
                 va="top", fontsize=8)
-    # Eq. (extremeSigma): alpha's k_d bound for sigma_0 -> infinity.
+    # Eq. (extremeSigma): alpha's k_d bound for sigma_0 -> infinity. Derived from Eq. (routhParam),
+    # the Stribeck term carries a factor 2 that the printed equation drops (rho_f sigma_0 g =
+    # 2 (f_S - f_C) exp(-(v/v_s)^2)); both bounds are drawn, the eigenvalue boundary follows the
+    # derived one.
     v = D["v_r"]
-    kd_min = v * (D["f_S"] - D["f_C"]) * math.exp(-(v / D["v_s"]) ** 2) / D["v_s"] ** 2 - D["sigma_2"]
-    axes[0].axhline(kd_min, color="k", ls="--", lw=1)
-    axes[0].text(2e2, kd_min * 1.3, f"Eq. (extremeSigma): $k_d$ = {kd_min:.1f} N·s/m", fontsize=8)
+    stribeck = v * (D["f_S"] - D["f_C"]) * math.exp(-(v / D["v_s"]) ** 2) / D["v_s"] ** 2
+    kd_derived = 2.0 * stribeck - D["sigma_2"]
+    kd_printed = stribeck - D["sigma_2"]
+    axes[0].axhline(kd_derived, color="k", ls="--", lw=1)
+    axes[0].text(2e2, kd_derived * 0.62, f"Eq. (extremeSigma), derived: $k_d$ = {kd_derived:.1f} N·s/m",
+                 fontsize=8)
+    axes[0].axhline(kd_printed, color="0.5", ls=":", lw=1)
+    axes[0].text(2e2, kd_printed * 0.62, f"as printed: $k_d$ = {kd_printed:.1f} N·s/m", fontsize=8,
+                 color="0.4")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "pd_region.png"), dpi=DPI)
     plt.close(fig)

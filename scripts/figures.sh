@@ -27,29 +27,10 @@ done
 step "stability maps, root loci, numerical-validation sweeps (examples/paper_maps.rs)"
 cargo run --release --example paper_maps -- --out "$MAPS" --grid "$GRID" --sim-grid "$SIM_GRID"
 
-# Python: the test venv when it already has the figure packages, else .venv-figures from the
-# pinned requirements (rebuilt when they change).
-step "Python environment"
-PYTHON=${PYTHON:-python3}
-if [[ -x .venv/bin/python ]] && .venv/bin/python -c "import matplotlib, fmpy, scipy" 2>/dev/null; then
-    PY=.venv/bin/python
-    echo "using .venv"
-else
-    reqs=(tests/python/requirements.txt tests/python/requirements-figures.txt)
-    want="$( (cat "${reqs[@]}"; "$PYTHON" --version) | sha256sum | cut -d' ' -f1)"
-    stamp=.venv-figures/.requirements-hash
-    if [[ ! -x .venv-figures/bin/python || ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
-        rm -rf .venv-figures
-        "$PYTHON" -m venv .venv-figures
-        .venv-figures/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-        for r in "${reqs[@]}"; do
-            .venv-figures/bin/python -m pip install --quiet --disable-pip-version-check -r "$r"
-        done
-        echo "$want" > "$stamp"
-    fi
-    PY=.venv-figures/bin/python
-    echo "using .venv-figures"
-fi
+step "Python environment (.venv from tests/python/requirements.txt)"
+source scripts/venv.sh
+ensure_venv
+PY=.venv/bin/python
 
 step "figures (examples/paper_figures.py) -> $OUT"
 args=(--maps "$MAPS" --fmu-dir target/fmu --out "$OUT")

@@ -23,21 +23,9 @@ for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
 
-# .venv from the pinned requirements; rebuilt when requirements.txt (or the Python) changes.
 step "Python environment (.venv from tests/python/requirements.txt)"
-PYTHON=${PYTHON:-python3}
-req=tests/python/requirements.txt
-want="$( (sha256sum "$req" | cut -d' ' -f1; "$PYTHON" --version) | sha256sum | cut -d' ' -f1)"
-stamp=.venv/.requirements-hash
-if [[ ! -x .venv/bin/python || ! -f "$stamp" || "$(cat "$stamp")" != "$want" ]]; then
-    rm -rf .venv
-    "$PYTHON" -m venv .venv
-    .venv/bin/python -m pip install --quiet --disable-pip-version-check --upgrade pip
-    .venv/bin/python -m pip install --quiet --disable-pip-version-check -r "$req"
-    echo "$want" > "$stamp"
-else
-    echo "up to date"
-fi
+source scripts/venv.sh
+ensure_venv
 
 # ecospy's native library links against libtbb.so.12 (Debian package libtbb12).
 step "libtbb12"

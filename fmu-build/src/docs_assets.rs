@@ -149,21 +149,16 @@ pub fn default_run_svg(beta: bool) -> String {
     svg
 }
 
-/// `html` with a "Pictures" section (schematic and default run of `beta`'s system) inserted
-/// before `</body>` (appended when there is none): the one call fmu-build needs.
-pub fn with_pictures(html: &str, beta: bool) -> String {
-    let section = format!(
-        "<h2>Pictures</h2>\n<figure>{}<figcaption>Schematic of System {}.</figcaption></figure>\n\
+/// The body of the documentation's "Figures" section: the schematic and the default run.
+pub fn figures_html(beta: bool) -> String {
+    format!(
+        "<figure>{}<figcaption>Schematic of System {}.</figcaption></figure>\n\
          <figure>{}<figcaption>Default run (default parameters, r = v_r t, 2 s), computed when \
          the FMU was built.</figcaption></figure>\n",
         schematic_svg(beta),
         if beta { "beta" } else { "alpha" },
         default_run_svg(beta)
-    );
-    match html.rfind("</body>") {
-        Some(i) => format!("{}{section}{}", &html[..i], &html[i..]),
-        None => format!("{html}{section}"),
-    }
+    )
 }
 
 #[cfg(test)]
@@ -183,14 +178,14 @@ mod tests {
     }
 
     #[test]
-    fn pictures_go_before_the_end_of_the_body() {
-        let html = with_pictures("<html><body><p>x</p></body></html>", true);
-        let body_end = html.find("</body>").unwrap();
-        let pics = html.find("<h2>Pictures</h2>").unwrap();
-        assert!(html.find("<p>x</p>").unwrap() < pics && pics < body_end);
+    fn figures_hold_the_schematic_and_the_plot() {
+        let html = figures_html(true);
         assert_eq!(html.matches("<svg").count(), 2);
         assert!(html.contains("k_FI"), "beta's schematic");
-        assert!(with_pictures("plain", false).starts_with("plain<h2>Pictures</h2>"));
+        assert!(
+            !figures_html(false).contains("k_FI"),
+            "alpha has no isolator"
+        );
     }
 
     #[test]

@@ -2,6 +2,8 @@
 //! library, both model descriptions (also written to `modelDescription/`), the documentation,
 //! and a check of each archive's layout.
 
+mod docs_assets;
+
 use std::fs;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -66,7 +68,7 @@ fn write_fmu(
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated);
-    let html = index_html(system);
+    let html = index_html(system, &docs_assets::figures_html(system == System::Beta));
     let entries: [(String, &[u8]); 3] = [
         ("modelDescription.xml".into(), xml.as_bytes()),
         (format!("binaries/{platform}/{id}.{ext}"), lib),

@@ -28,8 +28,9 @@ fn about(system: System) -> &'static str {
     }
 }
 
-/// The HTML page of `system`'s FMU.
-pub fn index_html(system: System) -> String {
+/// The HTML page of `system`'s FMU; `figures` is the HTML of its Figures section (fmu-build
+/// draws the schematic and simulates a default run for it).
+pub fn index_html(system: System, figures: &str) -> String {
     let id = model_identifier(system);
     let mut rows = String::new();
     for v in variables::of_system(system) {
@@ -104,8 +105,7 @@ equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d
 With v_r = 0 there is no slipping equilibrium: lambda_max is NaN and a warning is logged.</p>
 
 <h2>Figures</h2>
-<!-- schematics and a simulated trajectory are added here -->
-<p>(Schematic and example plot: to be added.)</p>
+{figures}
 
 <h2>Variables</h2>
 <table>

@@ -18,7 +18,6 @@ PNGS = ["numerical_validation", "pd_region", "pd_region_vr", "pid_comparison", "
 
 
 def test_every_figure_is_written(tmp_path):
-    pytest.importorskip("matplotlib", reason="tests/python/requirements-figures.txt not installed")
     for name in ("MotionStageAlpha.fmu", "MotionStageBeta.fmu"):
         if not (FMU_DIR / name).is_file():
             pytest.fail(f"{FMU_DIR / name} is missing: build it with `cargo run --release -p fmu-build`")

@@ -30,8 +30,6 @@ def read(path):
 
 @pytest.fixture(scope="module")
 def both(tmp_path_factory):
-    pytest.importorskip("dask.distributed", reason="tests/python/requirements-figures.txt not installed")
-    pytest.importorskip("tqdm", reason="tests/python/requirements-figures.txt not installed")
     fmu = FMU_DIR / "MotionStageBeta.fmu"
     if not fmu.is_file():
         pytest.fail(f"{fmu} is missing: build it with `cargo run --release -p fmu-build`")
