@@ -1,0 +1,139 @@
+//! (a) Our integrator through the Rust API: `Integrator::integrate_to` on `Stage<N>`.
+//!
+//! Per scenario, tolerance and method: one call to `t_end` (no output), and calls at every
+//! output point of the 1 ms and 0.1 ms grids, copying the state out each time.
+
+use benchmarks::{fmt_g, load_config, min_reps, save_traj, slug, time_runs, write_results, Record};
+use benchmarks::{median, Scenario};
+use motion_stage::model::stage::{Stage, StageModel};
+use motion_stage::solver::{Integrator, Method, Settings, Stats};
+
+fn run_grid<const N: usize>(
+    stage: &Stage<N>,
+    settings: Settings<N>,
+    t_end: f64,
+    n: usize,
+    out: &mut Vec<f64>,
+) -> Result<Stats, String>
+where
+    Stage<N>: StageModel<N>,
+{
+    let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
+    out.clear();
+    out.extend_from_slice(integ.state().as_slice());
+    for k in 1..=n {
+        let t = if k == n { t_end } else { k as f64 * (t_end / n as f64) };
+        integ.integrate_to(stage, t).map_err(|e| e.to_string())?;
+        out.extend_from_slice(integ.state().as_slice());
+    }
+    Ok(integ.stats())
+}
+
+type EndResult<const N: usize> = Result<(Stats, [f64; N]), String>;
+
+fn run_end<const N: usize>(stage: &Stage<N>, settings: Settings<N>, t_end: f64) -> EndResult<N>
+where
+    Stage<N>: StageModel<N>,
+{
+    let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
+    integ
+        .integrate_to(stage, t_end)
+        .map_err(|e| e.to_string())?;
+    let mut x = [0.0; N];
+    x.copy_from_slice(integ.state().as_slice());
+    Ok((integ.stats(), x))
+}
+
+/// A record for a run that failed: no time, the error in the note.
+fn failed(mut r: Record, err: &str) -> Record {
+    r.median_s = f64::NAN;
+    r.times.clear();
+    r.traj = None;
+    r.note = format!("failed: {err}");
+    r
+}
+
+fn bench<const N: usize>(sc: &Scenario, rtols: &[f64], h_out: f64, records: &mut Vec<Record>)
+where
+    Stage<N>: StageModel<N>,
+{
+    let stage: Stage<N> = sc.stage();
+    let reps = min_reps();
+    for &rtol in rtols {
+        for method in Method::ALL {
+            let settings = Settings::with_nominals(method, rtol, &stage.state_nominals());
+            let base = |h: f64, times: Vec<f64>, stats: Stats, traj: Option<String>, n_out| Record {
+                group: "a".into(),
+                runner: format!("Rust API {}", method.name()),
+                scenario: sc.name.clone(),
+                rtol,
+                h_out: h,
+                median_s: median(&times),
+                times,
+                traj,
+                n_out,
+                n_states: N,
+                steps: Some(stats.steps),
+                rhs_evals: Some(stats.rhs_evals),
+                jac_evals: Some(stats.jacobian_evals),
+                note: format!(
+                    "rejected {}, LU {}, switches {}, served from dense output {}",
+                    stats.rejected_steps,
+                    stats.lu_decompositions,
+                    stats.method_switches,
+                    stats.served_from_dense_output
+                ),
+            };
+            if let Err(e) = run_end(&stage, settings, sc.t_end) {
+                eprintln!("  a {} {} rtol {rtol:e}: {e}", sc.name, method.name());
+                for h in [0.0, h_out, h_out / 10.0] {
+                    records.push(failed(base(h, vec![], Stats::default(), None, 0), &e));
+                }
+                continue;
+            }
+            let (times, res) = time_runs(reps, || run_end(&stage, settings, sc.t_end));
+            let (stats, x_end) = res.expect("second run succeeds like the first");
+            let id = slug(&["a", &sc.name, method.name(), &fmt_g(rtol), "end"]);
+            let traj = save_traj(&id, &x_end);
+            records.push(base(0.0, times, stats, Some(traj), 1));
+            for h in [h_out, h_out / 10.0] {
+                let n = sc.n_intervals(h);
+                let mut buf = Vec::with_capacity((n + 1) * N);
+                let (times, res) =
+                    time_runs(reps, || run_grid(&stage, settings, sc.t_end, n, &mut buf));
+                let id = slug(&["a", &sc.name, method.name(), &fmt_g(rtol), &fmt_g(h)]);
+                match res {
+                    Ok(stats) => {
+                        let traj = save_traj(&id, &buf);
+                        records.push(base(h, times, stats, Some(traj), n + 1));
+                    }
+                    Err(e) => records.push(failed(base(h, times, Stats::default(), None, 0), &e)),
+                }
+            }
+            let r = &records[records.len() - 3..];
+            eprintln!(
+                "  a {:18} {:8} rtol {:e}: end {:8.3} ms, 1 ms grid {:8.3} ms, 0.1 ms grid {:8.3} ms, {} steps",
+                sc.name,
+                method.name(),
+                rtol,
+                r[0].median_s * 1e3,
+                r[1].median_s * 1e3,
+                r[2].median_s * 1e3,
+                r[0].steps.unwrap_or(0)
+            );
+        }
+    }
+}
+
+fn main() {
+    let cfg = load_config();
+    let mut records = Vec::new();
+    for sc in &cfg.scenarios {
+        match sc.system.as_str() {
+            "alpha" => bench::<4>(sc, &cfg.rtols, cfg.output_step, &mut records),
+            "beta" => bench::<6>(sc, &cfg.rtols, cfg.output_step, &mut records),
+            other => panic!("unknown system {other}"),
+        }
+    }
+    write_results("a_rust_api", &records);
+}

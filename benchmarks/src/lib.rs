@@ -1,0 +1,161 @@
+//! Shared pieces of the Rust benchmark runners: the scenarios of `benchmarks/scenarios.json`,
+//! the output grid, repeated timing, and the result records read by `benchmarks/python/report.py`.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use motion_stage::model::params::{Options, Params};
+use motion_stage::model::stage::Stage;
+use serde::{Deserialize, Serialize};
+
+/// One scenario: a system, parameter overrides (FMU names) and a stop time.
+#[derive(Clone, Debug, Deserialize)]
+pub struct Scenario {
+    pub name: String,
+    pub system: String,
+    pub t_end: f64,
+    #[serde(default)]
+    pub params: std::collections::BTreeMap<String, f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+pub struct Config {
+    pub output_step: f64,
+    pub rtols: Vec<f64>,
+    pub scenarios: Vec<Scenario>,
+}
+
+impl Scenario {
+    /// The model parameters: the paper's defaults with this scenario's overrides.
+    pub fn params(&self) -> Params {
+        let mut p = Params::default();
+        for (k, v) in &self.params {
+            p.set(k, *v).expect("scenario names a known parameter");
+        }
+        p.validate().expect("scenario parameters are valid");
+        p
+    }
+
+    pub fn stage<const N: usize>(&self) -> Stage<N> {
+        Stage::new(self.params(), Options::default())
+    }
+
+    /// Number of output intervals of length `h` (the grid is `k h`, `k = 0..=n`).
+    pub fn n_intervals(&self, h: f64) -> usize {
+        (self.t_end / h).round() as usize
+    }
+}
+
+/// Repository root (the parent of this crate).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("benchmarks/ has a parent")
+        .to_path_buf()
+}
+
+/// Output directory: `$BENCH_OUT` or `target/bench`.
+pub fn out_dir() -> PathBuf {
+    std::env::var_os("BENCH_OUT")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root().join("target").join("bench"))
+}
+
+/// The scenarios, filtered by `$BENCH_SCENARIOS` (comma-separated names) when set.
+pub fn load_config() -> Config {
+    let path = root().join("benchmarks").join("scenarios.json");
+    let text = std::fs::read_to_string(&path).expect("read benchmarks/scenarios.json");
+    let mut cfg: Config = serde_json::from_str(&text).expect("parse scenarios.json");
+    if let Ok(only) = std::env::var("BENCH_SCENARIOS") {
+        let keep: Vec<&str> = only.split(',').collect();
+        cfg.scenarios.retain(|s| keep.contains(&s.name.as_str()));
+    }
+    cfg
+}
+
+/// Least number of timed runs (`$BENCH_REPS`, default 5).
+pub fn min_reps() -> usize {
+    std::env::var("BENCH_REPS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5usize)
+        .max(1)
+}
+
+/// Times `f` after one warm-up call: at least `min_reps` runs and, for fast cases, more until
+/// 0.3 s have been spent (at most 1000 runs), which steadies the median on a busy machine.
+pub fn time_runs<R>(min_reps: usize, mut f: impl FnMut() -> R) -> (Vec<f64>, R) {
+    let mut last = f();
+    let mut times = Vec::new();
+    let start = Instant::now();
+    while times.len() < min_reps
+        || (start.elapsed().as_secs_f64() < 0.3 && times.len() < 1000)
+    {
+        let t0 = Instant::now();
+        last = f();
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    (times, last)
+}
+
+pub fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// One row of results, as `report.py` reads it.
+#[derive(Clone, Debug, Serialize)]
+pub struct Record {
+    pub group: String,
+    pub runner: String,
+    pub scenario: String,
+    pub rtol: f64,
+    /// Output step of the trajectory in `traj` (s); 0 for a run that only reaches `t_end`.
+    pub h_out: f64,
+    pub times: Vec<f64>,
+    pub median_s: f64,
+    pub traj: Option<String>,
+    pub n_out: usize,
+    pub n_states: usize,
+    pub steps: Option<u64>,
+    pub rhs_evals: Option<u64>,
+    pub jac_evals: Option<u64>,
+    pub note: String,
+}
+
+/// Writes an `(n_out, n_states)` row-major trajectory as raw little-endian f64.
+pub fn save_traj(name: &str, data: &[f64]) -> String {
+    let dir = out_dir().join("traj");
+    std::fs::create_dir_all(&dir).expect("create traj dir");
+    let path = dir.join(format!("{name}.f64"));
+    let bytes: Vec<u8> = data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&path, bytes).expect("write trajectory");
+    path.to_string_lossy().into_owned()
+}
+
+pub fn write_results(name: &str, records: &[Record]) {
+    let dir = out_dir().join("results");
+    std::fs::create_dir_all(&dir).expect("create results dir");
+    let text = serde_json::to_string_pretty(records).expect("serialize records");
+    std::fs::write(dir.join(format!("{name}.json")), text).expect("write results");
+}
+
+/// A file-name-safe id such as `a_beta_default_auto_1e-6_0.001`.
+pub fn slug(parts: &[&str]) -> String {
+    parts
+        .join("_")
+        .replace(['.', ' '], "p")
+        .replace('-', "m")
+}
+
+pub fn fmt_g(x: f64) -> String {
+    format!("{x:e}")
+}
