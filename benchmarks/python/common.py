@@ -19,7 +19,14 @@ def load_config():
     if only:
         keep = set(only.split(","))
         cfg["scenarios"] = [s for s in cfg["scenarios"] if s["name"] in keep]
+    elif not full():
+        cfg["scenarios"] = [s for s in cfg["scenarios"] if s.get("default", True)]
     return cfg
+
+
+def full():
+    """BENCH_FULL=1: every scenario, every tolerance for every SciPy method."""
+    return os.environ.get("BENCH_FULL", "0") == "1"
 
 
 def reps():
@@ -33,13 +40,30 @@ def grid(t_end, h):
     return np.arange(n + 1) * h
 
 
+def slow_s():
+    """A configuration whose first run takes longer than this is timed once (noted)."""
+    return float(os.environ.get("BENCH_SLOW_S", "5"))
+
+
+def limit_s():
+    """Runs are abandoned after this many seconds and reported as not finished."""
+    return float(os.environ.get("BENCH_LIMIT_S", "30"))
+
+
+class TimeLimit(Exception):
+    pass
+
+
 def time_runs(fn, n):
-    """Calls fn() n times; returns (wall times in s, last result)."""
+    """Calls fn() n times (once if the first call is slower than slow_s());
+    returns (wall times in s, last result)."""
     times, out = [], None
     for _ in range(n):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
+        if times[0] > slow_s():
+            break
     return times, out
 
 

@@ -1,12 +1,16 @@
-"""(e) SciPy solve_ivp (RK45, LSODA, Radau) on the NumPy equations, and the tight reference.
+"""(e) SciPy solve_ivp (RK45, LSODA, Radau) on the NumPy equations of stage_equations.py.
 
-The reference is SciPy's Radau at rtol 1e-12 (atol = 1e-12 * nominal) with the analytic Jacobian
-of stage_equations.py, sampled on the 1 ms output grid; computed once per scenario and cached
-under target/bench/reference (the cache key holds the scenario and this file's REF_VERSION).
+Each configuration is timed with t_eval on the 1 ms grid (its trajectory gives the error) and,
+when that run is quick (below BENCH_SLOW_S), also without t_eval (the time for target a; the
+steps are the same, solve_ivp only interpolates for t_eval). atol = rtol * nominal, as ours.
+Radau and LSODA get the analytic Jacobian. Where a scenario is marked `crosscheck`, SciPy's
+Radau at rtol 1e-12 is computed once (cached under target/bench/crosscheck) to check the
+reference independently.
 """
 
 import json
 import sys
+import time
 import warnings
 
 import numpy as np
@@ -15,8 +19,8 @@ from scipy.integrate import LSODA, RK45, Radau, solve_ivp
 import common
 import stage_equations as eq
 
-REF_VERSION = "radau-1e-12-v1"
-REF_RTOL = 1e-12
+CROSSCHECK_VERSION = "radau-1e-12-v1"
+CROSSCHECK_RTOL = 1e-12
 
 
 def counting(cls):
@@ -36,9 +40,18 @@ def counting(cls):
 METHODS = {"RK45": RK45, "LSODA": LSODA, "Radau": Radau}
 
 
-def solve(sc, method, rtol, t_eval):
+def solve(sc, method, rtol, t_eval, limit=None):
     p = eq.params(sc["params"])
-    rhs, jac = eq.make(sc["system"], p)
+    rhs0, jac = eq.make(sc["system"], p)
+    rhs = rhs0
+    if limit is not None:
+        deadline = time.perf_counter() + limit
+
+        def rhs(t, x):
+            if time.perf_counter() > deadline:
+                raise common.TimeLimit()
+            return rhs0(t, x)
+
     cls = counting(METHODS[method])
     kw = {} if method == "RK45" else {"jac": jac}
     with warnings.catch_warnings():
@@ -58,21 +71,23 @@ def solve(sc, method, rtol, t_eval):
     return sol, cls.steps
 
 
-def reference(sc, h_out):
-    """The 1 ms reference trajectory (n_out, n_states), cached."""
-    d = common.OUT / "reference"
+def crosscheck(sc, h_out):
+    """Radau at rtol 1e-12 on the 1 ms grid, cached; path of the stored trajectory."""
+    d = common.OUT / "crosscheck"
     d.mkdir(parents=True, exist_ok=True)
-    key = json.dumps({"v": REF_VERSION, "sc": sc, "h": h_out}, sort_keys=True)
-    meta, data = d / f"{sc['name']}.json", d / f"{sc['name']}.npy"
-    if meta.exists() and data.exists() and meta.read_text() == key:
-        return np.load(data)
-    t_eval = common.grid(sc["t_end"], h_out)
-    sol, steps = solve(sc, "Radau", REF_RTOL, t_eval)
-    y = sol.y.T.copy()
-    np.save(data, y)
-    meta.write_text(key)
-    print(f"  reference {sc['name']}: Radau rtol {REF_RTOL:g}, {steps} steps", flush=True)
-    return y
+    key = json.dumps({"v": CROSSCHECK_VERSION, "sc": sc, "h": h_out}, sort_keys=True)
+    meta, data = d / f"{sc['name']}.json", d / f"{sc['name']}.f64"
+    if not (meta.exists() and data.exists() and meta.read_text() == key):
+        t0 = time.perf_counter()
+        sol, steps = solve(sc, "Radau", CROSSCHECK_RTOL, common.grid(sc["t_end"], h_out))
+        np.ascontiguousarray(sol.y.T, dtype="<f8").tofile(data)
+        meta.write_text(key)
+        print(
+            f"  crosscheck {sc['name']}: SciPy Radau rtol {CROSSCHECK_RTOL:g}, {steps} steps, "
+            f"{time.perf_counter() - t0:.1f} s",
+            flush=True,
+        )
+    return str(data)
 
 
 def main():
@@ -80,22 +95,35 @@ def main():
     h = cfg["output_step"]
     n = common.reps()
     only = set(sys.argv[1:]) or set(METHODS)
-    records = []
+    records, checks = [], {}
     for sc in cfg["scenarios"]:
-        reference(sc, h)
+        if sc.get("crosscheck"):
+            checks[sc["name"]] = crosscheck(sc, h)
         t_eval = common.grid(sc["t_end"], h)
         for method in METHODS:
             if method not in only:
                 continue
-            for rtol in cfg["rtols"]:
+            rtols = cfg["rtols"] if common.full() else cfg["scipy_rtols"][method]
+            for rtol in rtols:
                 out = {}
 
-                def run():
-                    out["sol"], out["steps"] = solve(sc, method, rtol, t_eval)
+                def run(te):
+                    out["sol"], out["steps"] = solve(sc, method, rtol, te, common.limit_s())
 
-                times, _ = common.time_runs(run, n)
+                label = f"  e {sc['name']:18s} {method:6s} rtol {rtol:g}"
+                try:
+                    times, _ = common.time_runs(lambda: run(t_eval), n)
+                except common.TimeLimit:
+                    records.append(
+                        common.record(
+                            "e", f"SciPy {method}", sc["name"], rtol, h, [], None, 0, 0,
+                            note=f"did not finish within {common.limit_s():g} s",
+                        )
+                    )
+                    print(f"{label}: did not finish within {common.limit_s():g} s", flush=True)
+                    continue
                 sol = out["sol"]
-                name = common.slug("e", sc["name"], method, rtol)
+                slow = len(times) == 1 and n > 1
                 rec = common.record(
                     "e",
                     f"SciPy {method}",
@@ -103,21 +131,32 @@ def main():
                     rtol,
                     h,
                     times,
-                    common.save_traj(name, sol.y.T),
+                    common.save_traj(common.slug("e", sc["name"], method, rtol), sol.y.T),
                     sol.y.shape[1],
                     sol.y.shape[0],
                     steps=out["steps"],
                     rhs_evals=int(sol.nfev),
                     jac_evals=int(sol.njev),
-                    note="t_eval at 1 kHz",
+                    note="t_eval at 1 kHz" + ("; 1 run (slow)" if slow else ""),
                 )
                 records.append(rec)
-                print(
-                    f"  e {sc['name']:18s} {method:6s} rtol {rtol:g}: "
-                    f"{rec['median_s']*1e3:9.1f} ms, {rec['steps']} steps, {rec['rhs_evals']} rhs",
-                    flush=True,
-                )
+                msg = f"{label}: t_eval {rec['median_s']*1e3:9.1f} ms"
+                if not slow:
+                    times_end, _ = common.time_runs(lambda: run(None), n)
+                    end = common.record(
+                        "e", f"SciPy {method}", sc["name"], rtol, 0.0, times_end,
+                        common.save_traj(
+                            common.slug("e", sc["name"], method, rtol, "end"), out["sol"].y.T[-1:]
+                        ),
+                        1, sol.y.shape[0],
+                        steps=out["steps"], rhs_evals=int(out["sol"].nfev),
+                        jac_evals=int(out["sol"].njev), note="no t_eval (to t_end only)",
+                    )
+                    records.append(end)
+                    msg += f", end only {end['median_s']*1e3:9.1f} ms"
+                print(f"{msg}, {rec['steps']} steps, {rec['rhs_evals']} rhs", flush=True)
     common.write_results("e_scipy", records)
+    (common.OUT / "results" / "crosscheck.json").write_text(json.dumps(checks, indent=1))
 
 
 if __name__ == "__main__":

@@ -16,6 +16,13 @@ pub struct Scenario {
     pub t_end: f64,
     #[serde(default)]
     pub params: std::collections::BTreeMap<String, f64>,
+    /// Part of the default run (otherwise only with `BENCH_FULL=1` or by name).
+    #[serde(default = "yes")]
+    pub default: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 #[derive(Clone, Debug, Deserialize)]
@@ -69,6 +76,8 @@ pub fn load_config() -> Config {
     if let Ok(only) = std::env::var("BENCH_SCENARIOS") {
         let keep: Vec<&str> = only.split(',').collect();
         cfg.scenarios.retain(|s| keep.contains(&s.name.as_str()));
+    } else if std::env::var("BENCH_FULL").as_deref() != Ok("1") {
+        cfg.scenarios.retain(|s| s.default);
     }
     cfg
 }

@@ -1,0 +1,384 @@
+"""Reads target/bench/results/*.json, measures every trajectory against the reference, checks the
+targets of the benchmark issue, prints the tables and writes BENCHMARKS.md.
+
+Error: on the 1 ms output grid, for each signal of {e = q_t - r, e_b = q_b - r (beta), v_t,
+v_b (beta), z, e_int}, max |x - x_ref| divided by the range (max - min) of that signal in the
+reference; the reported error is the largest over signals and times. Runs on the 0.1 ms grid are
+compared at every 10th point. Runs to t_end only (no output) take the error of the same
+configuration's 1 ms run (same steps: dense output does not cut steps).
+"""
+
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import common
+import stage_equations as eq
+
+NS = 1e-9
+
+
+def load_records():
+    recs = []
+    for f in sorted((common.OUT / "results").glob("*.json")):
+        if f.stem in ("crosscheck", "reference"):
+            continue
+        recs += json.loads(f.read_text())
+    return recs
+
+
+def signals(y, sc, h):
+    """States -> error signals (positions relative to the ramp r = v_r t)."""
+    p = eq.params(sc["params"])
+    t = np.arange(y.shape[0]) * h
+    s = y.copy()
+    s[:, 0] -= p["v_r"] * t
+    if sc["system"] == "beta":
+        s[:, 1] -= p["v_r"] * t
+    return s
+
+
+def read(path, ns):
+    return np.fromfile(path, dtype="<f8").reshape(-1, ns)
+
+
+def error(y, ref, sc, h_out, h_ref):
+    if h_out != h_ref:
+        k = int(round(h_ref / h_out))
+        y = y[::k]
+    if y.shape != ref.shape:
+        return float("nan")
+    r = signals(ref, sc, h_ref)
+    s = signals(y, sc, h_ref)
+    rng = r.max(axis=0) - r.min(axis=0)
+    rng[rng == 0] = 1.0
+    return float(np.max(np.abs(s - r) / rng))
+
+
+def cmd(args):
+    try:
+        return subprocess.run(args, capture_output=True, text=True, check=False).stdout.strip()
+    except OSError:
+        return "n/a"
+
+
+def machine():
+    lscpu = cmd(["lscpu"])
+    model = re.search(r"Model name:\s*(.+)", lscpu)
+    import fmpy
+    import scipy
+
+    lock = (common.ROOT / "Cargo.lock").read_text()
+    m = re.search(r'name = "diffsol"\nversion = "([^"]+)"', lock)
+    return {
+        "cpu": model.group(1).strip() if model else platform.processor(),
+        "cores": os.cpu_count(),
+        "load": " ".join(f"{x:.2f}" for x in os.getloadavg()),
+        "os": platform.platform(),
+        "rustc": cmd(["rustc", "--version"]),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "fmpy": fmpy.__version__,
+        "diffsol": m.group(1) if m else "n/a",
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "commit": cmd(["git", "-C", str(common.ROOT), "rev-parse", "--short", "HEAD"]),
+    }
+
+
+def fmt_t(s):
+    if s is None or s != s:
+        return "-"
+    if s < 1e-3:
+        return f"{s*1e6:.1f} us"
+    if s < 1:
+        return f"{s*1e3:.3g} ms"
+    return f"{s:.3g} s"
+
+
+def fmt_e(e):
+    return "-" if e is None or e != e else f"{e:.1e}"
+
+
+def fmt_i(v):
+    return "-" if v is None else f"{v:,}"
+
+
+def fmt_out(h):
+    return "t_end only" if h == 0 else f"{h*1e3:g} ms"
+
+
+def ok(b):
+    return "**holds**" if b else "**does not hold**"
+
+
+def main():
+    cfg = common.load_config()
+    h_ref = cfg["output_step"]
+    recs = load_records()
+    scen = {s["name"]: s for s in cfg["scenarios"]}
+    refs, ref_info = {}, {}
+    ref_meta = common.OUT / "results" / "reference.json"
+    if ref_meta.exists():
+        for r in json.loads(ref_meta.read_text()):
+            ref_info[r["scenario"]] = r
+    for name, sc in scen.items():
+        p = common.OUT / "reference" / f"{name}.f64"
+        if p.exists():
+            refs[name] = read(p, len(eq.STATE_NAMES[sc["system"]]))
+
+    # errors
+    for r in recs:
+        r["error"] = float("nan")
+        sc = scen.get(r["scenario"])
+        if sc is None or r["scenario"] not in refs or not r.get("traj") or r["h_out"] == 0:
+            continue
+        try:
+            r["error"] = error(read(r["traj"], r["n_states"]), refs[r["scenario"]], sc, r["h_out"], h_ref)
+        except (OSError, ValueError):
+            pass
+    for r in recs:
+        if r["h_out"] == 0:
+            twin = [q for q in recs if q["group"] == r["group"] and q["runner"] == r["runner"]
+                    and q["scenario"] == r["scenario"] and q["rtol"] == r["rtol"] and q["h_out"] == h_ref]
+            if twin:
+                r["error"] = twin[0]["error"]
+    recs = [r for r in recs if r["scenario"] in scen]
+
+    def timed(r):
+        return r["median_s"] is not None and r["median_s"] == r["median_s"]
+
+    def pick(group=None, runner=None, sc=None, rtol=None, h=None, prefix=None):
+        out = []
+        for r in recs:
+            if group and r["group"] != group:
+                continue
+            if runner and r["runner"] != runner:
+                continue
+            if prefix and not r["runner"].startswith(prefix):
+                continue
+            if sc and r["scenario"] != sc:
+                continue
+            if rtol is not None and r["rtol"] != rtol:
+                continue
+            if h is not None and r["h_out"] != h:
+                continue
+            out.append(r)
+        return out
+
+    def fastest_at_error(cands, err):
+        """Fastest timed candidate with error <= err; else fastest overall, flagged."""
+        cands = [c for c in cands if timed(c)]
+        good = [c for c in cands if c["error"] == c["error"] and c["error"] <= err * 1.0000001]
+        if good:
+            return min(good, key=lambda c: c["median_s"]), True
+        if cands:
+            return min(cands, key=lambda c: c["median_s"]), False
+        return None, False
+
+    lines = []
+    w = lines.append
+    info = machine()
+    w("# Benchmarks")
+    w("")
+    w("Written by `bash scripts/bench.sh` (do not edit by hand). Ratios are between runs of the same")
+    w("invocation on the same machine.")
+    w("")
+    w(f"- Machine: {info['cpu']}, {info['cores']} cores; load average at report time {info['load']}; {info['os']}")
+    w(f"- Versions: {info['rustc']}; Python {info['python']}; NumPy {info['numpy']}; SciPy {info['scipy']}; "
+      f"FMPy {info['fmpy']}; diffsol {info['diffsol']}")
+    w(f"- Date: {info['date']}; commit {info['commit']}")
+    w(f"- Timing: median wall time over >= {common.reps()} runs (Rust runners: one warm-up, then at least "
+      f"{common.reps()} runs and more up to 0.3 s; Python runners: a configuration whose first run exceeds "
+      f"{common.slow_s():g} s is timed once and says so; runs beyond {common.limit_s():g} s are stopped and "
+      "reported as not finished).")
+    w("")
+    w("## Method")
+    w("")
+    w("- a: `Integrator::integrate_to` through the Rust API on `Stage<N>` (methods auto, dopri5, implicit), "
+      "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out.")
+    w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
+      "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
+      "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance.")
+    w("- c: `fmpy.simulate_fmu` in Co-Simulation (FMU extracted once; output_interval = communication step).")
+    w("- d: `fmpy.simulate_fmu` in Model Exchange with FMPy's CVode (BDF, dense finite-difference Jacobian), "
+      "output every 1 ms; rhs evaluations counted as fmi2GetDerivatives calls in an extra untimed run.")
+    w("- e: SciPy `solve_ivp` on a NumPy implementation written from the paper "
+      "(`benchmarks/python/stage_equations.py`); Radau and LSODA get its analytic Jacobian; timed with "
+      "`t_eval` on the 1 ms grid and, when quick, without t_eval (t_end only).")
+    w("- f: diffsol (nalgebra dense LU) with the model's rhs and analytic Jacobian through `OdeBuilder::rhs_implicit` "
+      "(the Jacobian-vector product J(x) v); BDF, ESDIRK34, TR-BDF2, Tsit45; `solve_dense` on the 1 ms grid or "
+      "stepping to t_end.")
+    w("- Tolerances: every adaptive method gets the same rtol and atol_i = rtol * nominal_i "
+      "(1 mm, 10 mm/s, f_C/sigma_0 for z, 1 mm s).")
+    rname = next(iter(ref_info.values()))["runner"] if ref_info else "n/a"
+    w(f"- Reference: {rname} (`benchmarks/src/bin/reference.rs`), on the 1 ms grid, computed once per run "
+      "of the command.")
+    w("- Error: " + " ".join(__doc__.split("Error:")[1].split("\n\n")[0].split()))
+    w("")
+    checks = {}
+    cpath = common.OUT / "results" / "crosscheck.json"
+    if cpath.exists():
+        checks = json.loads(cpath.read_text())
+    if checks:
+        w("Independent check of the reference: SciPy Radau at rtol 1e-12 on the NumPy equations "
+          "(cached in target/bench/crosscheck):")
+        w("")
+        for name, path in checks.items():
+            if name in refs:
+                e = error(read(path, refs[name].shape[1]), refs[name], scen[name], h_ref, h_ref)
+                w(f"- {name}: max normalized difference {e:.1e}")
+        w("")
+
+    # tables
+    w("## Results")
+    w("")
+    w("Speed-up = time of the fastest SciPy run with t_eval at 1 kHz (any tolerance) / time of the row.")
+    w("")
+    order = {"a": 0, "b": 1, "c": 2, "d": 3, "e": 4, "f": 5}
+    for name, sc in scen.items():
+        rows = pick(sc=name)
+        if not rows:
+            continue
+        w(f"### {name}: System {sc['system']}, {sc['t_end']:g} s"
+          + (", " + ", ".join(f"{k} = {v:g}" for k, v in sc["params"].items()) if sc["params"] else ", defaults"))
+        w("")
+        if name in ref_info:
+            ri = ref_info[name]
+            w(f"Reference: {fmt_i(ri['steps'])} steps, {fmt_i(ri['rhs_evals'])} rhs evaluations, {fmt_t(ri['median_s'])}.")
+            w("")
+        sp = [r for r in pick(group="e", sc=name, h=h_ref) if timed(r)]
+        best_sp = min((r["median_s"] for r in sp), default=None)
+        w("| | runner | rtol | output | median | runs | steps | rhs evals | jac/LU | error | speed-up |")
+        w("|---|---|---|---|---|---|---|---|---|---|---|")
+        rows.sort(key=lambda r: (order.get(r["group"], 9), r["runner"], r["rtol"], r["h_out"] == 0, r["h_out"]))
+        for r in rows:
+            sp_ratio = f"{best_sp / r['median_s']:.3g}" if best_sp and timed(r) else "-"
+            t = fmt_t(r["median_s"]) if timed(r) else (r["note"] or "-")
+            w(f"| {r['group']} | {r['runner']} | {r['rtol']:g} | {fmt_out(r['h_out'])} | {t} | {len(r['times'])} | "
+              f"{fmt_i(r['steps'])} | {fmt_i(r['rhs_evals'])} | {fmt_i(r['jac_evals'])} | {fmt_e(r['error'])} | {sp_ratio} |")
+        w("")
+
+    # targets
+    w("## Targets")
+    w("")
+    rt = cfg["rtols"][0]
+    w(f"Our runs at the default settings (auto, rtol {rt:g}) against the alternatives; "
+      "'at equal or smaller error' picks the fastest alternative run whose error is <= ours, and when no run "
+      "is that accurate, the fastest run (flagged 'less accurate': the ratio is then a lower bound).")
+    w("")
+    summary = []
+
+    def verdict(label, results):
+        held = all(h for h, _ in results) and results
+        summary.append((label, bool(held)))
+        w(f"**{label}: {'holds' if held else 'does not hold'}**")
+        w("")
+        for _, text in results:
+            w(f"- {text}")
+        w("")
+
+    res = []
+    for name in scen:
+        a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
+        if not a or not timed(a[0]):
+            res.append((False, f"{name}: no run of a"))
+            continue
+        a = a[0]
+        s, eq_err = fastest_at_error(pick(group="e", sc=name, h=0.0), a["error"])
+        if s is None:
+            res.append((False, f"{name}: no SciPy run"))
+            continue
+        ratio = s["median_s"] / a["median_s"]
+        res.append((ratio >= 100, f"{name}: a {fmt_t(a['median_s'])} (error {fmt_e(a['error'])}) vs {s['runner']} rtol "
+                    f"{s['rtol']:g} {fmt_t(s['median_s'])} (error {fmt_e(s['error'])}{'' if eq_err else ', less accurate'}): "
+                    f"{ratio:.3g}x (target >= 100x)"))
+    verdict("a >= 100x faster than the fastest SciPy method at equal or smaller error (t_end only), every scenario", res)
+
+    res = []
+    for name, sc in scen.items():
+        need = 50 if sc["system"] == "beta" else 10
+        b = pick(group="b", sc=name, rtol=rt, h=h_ref)
+        if not b or not timed(b[0]):
+            res.append((False, f"{name}: no run of b"))
+            continue
+        b = b[0]
+        s, eq_err = fastest_at_error(pick(group="e", sc=name, h=h_ref), b["error"])
+        if s is None:
+            res.append((False, f"{name}: no SciPy run"))
+            continue
+        ratio = s["median_s"] / b["median_s"]
+        res.append((ratio >= need, f"{name}: b {fmt_t(b['median_s'])} (error {fmt_e(b['error'])}) vs {s['runner']} rtol "
+                    f"{s['rtol']:g} with t_eval {fmt_t(s['median_s'])} (error {fmt_e(s['error'])}"
+                    f"{'' if eq_err else ', less accurate'}): {ratio:.3g}x (target >= {need}x)"))
+    verdict("b at 1 kHz >= 50x (beta) / >= 10x (alpha) faster than the fastest SciPy method with t_eval at 1 kHz", res)
+
+    res = []
+    for name, sc in scen.items():
+        end = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
+        for h in (h_ref, h_ref / 10):
+            g = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h)
+            if not end or not g or not timed(end[0]) or not timed(g[0]):
+                continue
+            n = g[0]["n_out"] - 1
+            per = (g[0]["median_s"] - end[0]["median_s"]) / n
+            res.append((per <= 150 * NS, f"{name}, {h*1e3:g} ms: ({fmt_t(g[0]['median_s'])} - {fmt_t(end[0]['median_s'])}) / "
+                        f"{n:,} points = {per/NS:.0f} ns per communication point (target <= 150 ns)"))
+    verdict("a communication step served from dense output costs <= 150 ns (a on a grid minus a to t_end, per point)", res)
+
+    res = []
+    for name in scen:
+        a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
+        if not a or not timed(a[0]):
+            continue
+        a = a[0]
+        f, eq_err = fastest_at_error(pick(group="f", sc=name, h=0.0), a["error"])
+        if f is None:
+            res.append((False, f"{name}: no diffsol run"))
+            continue
+        ratio = f["median_s"] / a["median_s"]
+        res.append((ratio >= 1.0, f"{name}: a {fmt_t(a['median_s'])} (error {fmt_e(a['error'])}) vs {f['runner']} rtol "
+                    f"{f['rtol']:g} {fmt_t(f['median_s'])} (error {fmt_e(f['error'])}{'' if eq_err else ', less accurate'}): "
+                    f"{ratio:.3g}x (target >= 1x)"))
+    verdict("a no slower than the fastest diffsol solver at equal or smaller error (t_end only)", res)
+
+    res = []
+    for name in scen:
+        for h in (h_ref, h_ref / 10):
+            a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h)
+            b = pick(group="b", sc=name, rtol=rt, h=h)
+            if not a or not b or not timed(a[0]) or not timed(b[0]):
+                continue
+            a, b = a[0], b[0]
+            n = b["n_out"] - 1
+            bound = 1.2 * a["median_s"] + 150 * NS * n
+            over = (b["median_s"] - a["median_s"]) / n
+            res.append((b["median_s"] <= bound, f"{name}, {h*1e3:g} ms: b {fmt_t(b['median_s'])} vs a {fmt_t(a['median_s'])} on "
+                        f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
+    verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid)", res)
+
+    w("## Summary")
+    w("")
+    for label, held in summary:
+        w(f"- {label}: {ok(held)}")
+    w("")
+    prof = common.OUT / "profile" / "summary.md"
+    if prof.exists():
+        w("## Profile of b (callgrind)")
+        w("")
+        w(prof.read_text().strip())
+        w("")
+    text = "\n".join(lines) + "\n"
+    (common.ROOT / "BENCHMARKS.md").write_text(text)
+    sys.stdout.write(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# Side-by-side benchmark: our integrator (Rust API), our FMU through a native C loop, FMPy CS,
+# FMPy ME + CVode, SciPy solve_ivp and diffsol on the same scenarios; writes BENCHMARKS.md.
+#
+#   bash scripts/bench.sh            default run (about 10 minutes on 2 cores)
+#   bash scripts/bench.sh --profile  also profiles (b) with callgrind (adds a few minutes)
+#
+# Environment: BENCH_REPS (least timed runs, default 5), BENCH_FULL=1 (every scenario and every
+# tolerance for every SciPy method), BENCH_SCENARIOS=a,b (only these), BENCH_SLOW_S (default 5),
+# BENCH_LIMIT_S (default 30), BENCH_VENV (default .venv-bench), BENCH_SKIP=e,f (skip groups).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+OUT=${BENCH_OUT:-$ROOT/target/bench}
+VENV=${BENCH_VENV:-$ROOT/.venv-bench}
+SKIP=",${BENCH_SKIP:-},"
+PROFILE=0
+[[ "${1:-}" == "--profile" ]] && PROFILE=1
+export BENCH_OUT=$OUT
+mkdir -p "$OUT/results"
+rm -f "$OUT"/results/*.json
+
+step() { echo; echo "== $*"; }
+
+step "Python environment ($VENV)"
+if [[ ! -x "$VENV/bin/python" ]]; then
+  python3 -m venv "$VENV"
+fi
+"$VENV/bin/python" -m pip install -q -r benchmarks/python/requirements.txt
+PY="$VENV/bin/python"
+
+step "Build: FMUs (fmu-build) and the benchmark runners (release)"
+cargo run --release -q -p fmu-build
+cargo build --release -q -p benchmarks --bins --example diffsol_runs
+BIN=$ROOT/target/release
+
+step "Extract the FMUs to $OUT/fmu"
+"$PY" - "$OUT/fmu" <<'PYEOF'
+import sys, zipfile, shutil, pathlib
+dest = pathlib.Path(sys.argv[1])
+for fmu in sorted(pathlib.Path("target/fmu").glob("*.fmu")):
+    d = dest / fmu.stem
+    shutil.rmtree(d, ignore_errors=True)
+    zipfile.ZipFile(fmu).extractall(d)
+    print("  ", fmu, "->", d)
+PYEOF
+
+step "Reference (our implicit method, rtol 1e-11)"
+"$BIN/reference"
+
+run_group() { [[ "$SKIP" != *",$1,"* ]]; }
+cd benchmarks/python
+if run_group a; then step "a: Rust API"; "$BIN/rust_api"; fi
+if run_group b; then step "b: FMU Co-Simulation, native C loop (dlopen)"; "$BIN/fmu_cs_native"; fi
+if run_group f; then step "f: diffsol"; "$BIN/examples/diffsol_runs"; fi
+if run_group c; then step "c: FMPy Co-Simulation"; "$PY" fmpy_runs.py c; fi
+if run_group d; then step "d: FMPy Model Exchange + CVode"; "$PY" fmpy_runs.py d; fi
+if run_group e; then step "e: SciPy solve_ivp"; "$PY" scipy_runs.py; fi
+
+if [[ $PROFILE == 1 ]]; then
+  step "Profile of b with callgrind"
+  cd "$ROOT"
+  bash scripts/profile_cs.sh
+  cd benchmarks/python
+fi
+
+step "Report"
+"$PY" report.py

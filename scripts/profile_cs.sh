@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Profiles (b), the native Co-Simulation loop over the FMU's C functions, with callgrind:
+# beta defaults, 10 s at 1 kHz and at 10 kHz. Writes target/bench/profile/{callgrind.*,summary.md}.
+# Expects the runners and extracted FMUs of scripts/bench.sh.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+OUT=${BENCH_OUT:-$(pwd)/target/bench}
+export BENCH_OUT=$OUT
+P=$OUT/profile
+mkdir -p "$P"
+{
+  echo "valgrind --tool=callgrind on \`fmu_cs_native --profile beta_default H 1\` (one run of 10 s, rtol 1e-6)."
+  echo "Self cost = instructions executed in the function itself (Ir), share of the total."
+  for H in 0.001 0.0001; do
+    valgrind --tool=callgrind --callgrind-out-file="$P/callgrind.$H" \
+      target/release/fmu_cs_native --profile beta_default "$H" 1 >/dev/null 2>"$P/valgrind.$H.log"
+    echo
+    echo "Communication step $H s, top self costs:"
+    echo
+    echo '```'
+    callgrind_annotate --threshold=95 "$P/callgrind.$H" 2>/dev/null \
+      | sed -n '/^-\+$/,$p' | grep -E '^\s*[0-9,]+ \(' | head -14 \
+      | sed -E 's#/rustc/[0-9a-f]+/library/#std/#; s#/root/.cargo/registry/src/[^/]+/##; s#'"$(pwd)"'/##'
+    echo '```'
+  done
+} > "$P/summary.md"
+cat "$P/summary.md"
