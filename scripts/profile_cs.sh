@@ -8,6 +8,8 @@ OUT=${BENCH_OUT:-$(pwd)/target/bench}
 export BENCH_OUT=$OUT
 P=$OUT/profile
 mkdir -p "$P"
+# Shorter file names in the listings.
+clean() { sed -E 's#\[[^]]*\]##; s#/rustc/[0-9a-f]+/library/#std/#; s#/root/.cargo/registry/src/[^/]+/##; s#'"$(pwd)"'/##'; }
 {
   echo "valgrind --tool=callgrind on \`fmu_cs_native --profile beta_default H 1\` (one run of 10 s, rtol 1e-6)."
   echo "Self cost = instructions executed in the function itself (Ir), share of the total."
@@ -18,9 +20,17 @@ mkdir -p "$P"
     echo "Communication step $H s, top self costs:"
     echo
     echo '```'
-    callgrind_annotate --threshold=95 "$P/callgrind.$H" 2>/dev/null \
-      | sed -n '/^-\+$/,$p' | grep -E '^\s*[0-9,]+ \(' | head -14 \
-      | sed -E 's#/rustc/[0-9a-f]+/library/#std/#; s#/root/.cargo/registry/src/[^/]+/##; s#'"$(pwd)"'/##'
+    callgrind_annotate "$P/callgrind.$H" 2>/dev/null > "$P/self.$H.txt" || true
+    grep -E '^\s*[0-9,]+ \(' "$P/self.$H.txt" | sed -n 1,13p | clean || true
+    echo '```'
+    echo
+    echo "Inclusive costs of the FMI entry points and the integrator:"
+    echo
+    echo '```'
+    callgrind_annotate --inclusive=yes "$P/callgrind.$H" 2>/dev/null > "$P/inclusive.$H.txt" || true
+    grep -E '^\s*[0-9,]+ \(' "$P/inclusive.$H.txt" | grep -E ' src/(fmi2|instance|solver)/' \
+      | grep -E 'fmi2DoStep|fmi2GetReal|fmi2Instantiate|integrate_to|model_description::guid|Instance::check' \
+      | sed -n 1,8p | clean || true
     echo '```'
   done
 } > "$P/summary.md"

@@ -122,7 +122,8 @@ where
                 }
             }
             for (h, te) in [(0.0, &[][..]), (h_out, &t_eval[..])] {
-                let (times, out) = time_runs(min_reps(), || solve(&stage, solver, rtol, sc.t_end, te));
+                let (times, out) =
+                    time_runs(min_reps(), || solve(&stage, solver, rtol, sc.t_end, te));
                 let id = slug(&["f", &sc.name, solver, &fmt_g(rtol), &fmt_g(h)]);
                 let n_out = out.y.len() / N;
                 let rec = Record {

@@ -202,7 +202,7 @@ def main():
     w("")
     w("## Method")
     w("")
-    w("- a: `Integrator::integrate_to` through the Rust API on `Stage<N>` (methods auto, dopri5, implicit), "
+    w("- a: `Integrator::integrate_to` through the Rust API on `Stage<N>` (every `Method`: auto, the explicit dopri5, the implicit method), "
       "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "

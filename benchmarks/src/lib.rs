@@ -97,9 +97,7 @@ pub fn time_runs<R>(min_reps: usize, mut f: impl FnMut() -> R) -> (Vec<f64>, R) 
     let mut last = f();
     let mut times = Vec::new();
     let start = Instant::now();
-    while times.len() < min_reps
-        || (start.elapsed().as_secs_f64() < 0.3 && times.len() < 1000)
-    {
+    while times.len() < min_reps || (start.elapsed().as_secs_f64() < 0.3 && times.len() < 1000) {
         let t0 = Instant::now();
         last = f();
         times.push(t0.elapsed().as_secs_f64());
@@ -159,10 +157,7 @@ pub fn write_results(name: &str, records: &[Record]) {
 
 /// A file-name-safe id such as `a_beta_default_auto_1e-6_0.001`.
 pub fn slug(parts: &[&str]) -> String {
-    parts
-        .join("_")
-        .replace(['.', ' '], "p")
-        .replace('-', "m")
+    parts.join("_").replace(['.', ' '], "p").replace('-', "m")
 }
 
 pub fn fmt_g(x: f64) -> String {

@@ -79,6 +79,16 @@ struct Api {
     terminate: extern "C" fn(Component) -> Status,
 }
 
+/// A symbol address as the function pointer type `F`.
+///
+/// # Safety
+/// `p` must be a function with the signature `F`.
+unsafe fn cast<F: Copy>(p: *mut c_void) -> F {
+    assert_eq!(std::mem::size_of::<F>(), std::mem::size_of::<*mut c_void>());
+    // SAFETY: same size; the caller guarantees the signature.
+    unsafe { std::mem::transmute_copy(&p) }
+}
+
 fn load(so: &Path) -> Api {
     let path = CString::new(so.to_string_lossy().as_bytes()).expect("path without NUL");
     // SAFETY: dlopen of the FMU's shared library; it stays loaded for the process lifetime.
@@ -94,15 +104,15 @@ fn load(so: &Path) -> Api {
     // SAFETY: each symbol is the FMI 2.0 function of that name with the standard signature.
     unsafe {
         Api {
-            instantiate: std::mem::transmute::<*mut c_void, _>(sym("fmi2Instantiate")),
-            free_instance: std::mem::transmute::<*mut c_void, _>(sym("fmi2FreeInstance")),
-            setup_experiment: std::mem::transmute::<*mut c_void, _>(sym("fmi2SetupExperiment")),
-            enter_init: std::mem::transmute::<*mut c_void, _>(sym("fmi2EnterInitializationMode")),
-            exit_init: std::mem::transmute::<*mut c_void, _>(sym("fmi2ExitInitializationMode")),
-            set_real: std::mem::transmute::<*mut c_void, _>(sym("fmi2SetReal")),
-            get_real: std::mem::transmute::<*mut c_void, _>(sym("fmi2GetReal")),
-            do_step: std::mem::transmute::<*mut c_void, _>(sym("fmi2DoStep")),
-            terminate: std::mem::transmute::<*mut c_void, _>(sym("fmi2Terminate")),
+            instantiate: cast(sym("fmi2Instantiate")),
+            free_instance: cast(sym("fmi2FreeInstance")),
+            setup_experiment: cast(sym("fmi2SetupExperiment")),
+            enter_init: cast(sym("fmi2EnterInitializationMode")),
+            exit_init: cast(sym("fmi2ExitInitializationMode")),
+            set_real: cast(sym("fmi2SetReal")),
+            get_real: cast(sym("fmi2GetReal")),
+            do_step: cast(sym("fmi2DoStep")),
+            terminate: cast(sym("fmi2Terminate")),
         }
     }
 }
@@ -148,7 +158,10 @@ const STATES_BETA: [&str; 6] = ["q_t", "q_b", "v_t", "v_b", "z", "e_int"];
 impl Fmu {
     fn open(dir: &Path, id: &str) -> Self {
         let (guid, vrs) = model_description(dir);
-        let so = dir.join("binaries").join("linux64").join(format!("{id}.so"));
+        let so = dir
+            .join("binaries")
+            .join("linux64")
+            .join(format!("{id}.so"));
         let api = load(&so);
         let res = format!("file://{}", dir.join("resources").display());
         Fmu {
@@ -194,17 +207,24 @@ impl Fmu {
             .map(|(k, v)| (self.vr(k), *v))
             .chain(std::iter::once((self.vr("rel_tol"), rtol)))
             .unzip();
-        ok((a.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr()), "fmi2SetReal");
-        ok((a.setup_experiment)(c, 1, rtol, 0.0, 1, sc.t_end), "fmi2SetupExperiment");
+        ok(
+            (a.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr()),
+            "fmi2SetReal",
+        );
+        ok(
+            (a.setup_experiment)(c, 1, rtol, 0.0, 1, sc.t_end),
+            "fmi2SetupExperiment",
+        );
         ok((a.enter_init)(c), "fmi2EnterInitializationMode");
         ok((a.exit_init)(c), "fmi2ExitInitializationMode");
         let ns = state_vrs.len();
+        let mut row = [0.0f64; 8];
         out.clear();
-        out.resize((n + 1) * ns, 0.0);
         ok(
-            (a.get_real)(c, state_vrs.as_ptr(), ns, out.as_mut_ptr()),
+            (a.get_real)(c, state_vrs.as_ptr(), ns, row.as_mut_ptr()),
             "fmi2GetReal",
         );
+        out.extend_from_slice(&row[..ns]);
         let h = sc.t_end / n as f64;
         for k in 0..n {
             let t = k as f64 * h;
@@ -212,9 +232,8 @@ impl Fmu {
             if s != 0 {
                 panic!("fmi2DoStep at t = {t} returned {s}");
             }
-            // SAFETY: out has (n + 1) * ns elements; row k + 1 is in bounds.
-            let row = unsafe { out.as_mut_ptr().add((k + 1) * ns) };
-            (a.get_real)(c, state_vrs.as_ptr(), ns, row);
+            (a.get_real)(c, state_vrs.as_ptr(), ns, row.as_mut_ptr());
+            out.extend_from_slice(&row[..ns]);
         }
         ok((a.terminate)(c), "fmi2Terminate");
         (a.free_instance)(c);
@@ -235,7 +254,11 @@ fn main() {
         .iter()
         .filter(|s| cfg.scenarios.iter().any(|sc| sc.system == **s) || args.len() > 1)
         .map(|s| {
-            let id = if *s == "alpha" { "MotionStageAlpha" } else { "MotionStageBeta" };
+            let id = if *s == "alpha" {
+                "MotionStageAlpha"
+            } else {
+                "MotionStageBeta"
+            };
             (*s, Fmu::open(&fmu_dir(id), id))
         })
         .collect();
@@ -263,7 +286,11 @@ fn main() {
         for _ in 0..reps {
             fmu.run(sc, 1e-6, sc.n_intervals(h), &vrs, &mut buf);
         }
-        eprintln!("profiled {} at h = {h}: {} points", sc.name, buf.len() / vrs.len());
+        eprintln!(
+            "profiled {} at h = {h}: {} points",
+            sc.name,
+            buf.len() / vrs.len()
+        );
         return;
     }
 

@@ -22,7 +22,11 @@ where
     out.clear();
     out.extend_from_slice(integ.state().as_slice());
     for k in 1..=n {
-        let t = if k == n { t_end } else { k as f64 * (t_end / n as f64) };
+        let t = if k == n {
+            t_end
+        } else {
+            k as f64 * (t_end / n as f64)
+        };
         integ.integrate_to(stage, t).map_err(|e| e.to_string())?;
         out.extend_from_slice(integ.state().as_slice());
     }
@@ -62,28 +66,29 @@ where
     for &rtol in rtols {
         for method in Method::ALL {
             let settings = Settings::with_nominals(method, rtol, &stage.state_nominals());
-            let base = |h: f64, times: Vec<f64>, stats: Stats, traj: Option<String>, n_out| Record {
-                group: "a".into(),
-                runner: format!("Rust API {}", method.name()),
-                scenario: sc.name.clone(),
-                rtol,
-                h_out: h,
-                median_s: median(&times),
-                times,
-                traj,
-                n_out,
-                n_states: N,
-                steps: Some(stats.steps),
-                rhs_evals: Some(stats.rhs_evals),
-                jac_evals: Some(stats.jacobian_evals),
-                note: format!(
-                    "rejected {}, LU {}, switches {}, served from dense output {}",
-                    stats.rejected_steps,
-                    stats.lu_decompositions,
-                    stats.method_switches,
-                    stats.served_from_dense_output
-                ),
-            };
+            let base =
+                |h: f64, times: Vec<f64>, stats: Stats, traj: Option<String>, n_out| Record {
+                    group: "a".into(),
+                    runner: format!("Rust API {}", method.name()),
+                    scenario: sc.name.clone(),
+                    rtol,
+                    h_out: h,
+                    median_s: median(&times),
+                    times,
+                    traj,
+                    n_out,
+                    n_states: N,
+                    steps: Some(stats.steps),
+                    rhs_evals: Some(stats.rhs_evals),
+                    jac_evals: Some(stats.jacobian_evals),
+                    note: format!(
+                        "rejected {}, LU {}, switches {}, served from dense output {}",
+                        stats.rejected_steps,
+                        stats.lu_decompositions,
+                        stats.method_switches,
+                        stats.served_from_dense_output
+                    ),
+                };
             if let Err(e) = run_end(&stage, settings, sc.t_end) {
                 eprintln!("  a {} {} rtol {rtol:e}: {e}", sc.name, method.name());
                 for h in [0.0, h_out, h_out / 10.0] {
