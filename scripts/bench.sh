@@ -20,7 +20,7 @@ export BENCH_OUT=$OUT
 mkdir -p "$OUT/results"
 rm -f "$OUT"/results/*.json
 
-step() { echo; echo "== $*"; }
+step() { echo; echo "== [$((SECONDS / 60))m$((SECONDS % 60))s] $*"; }
 
 step "Python environment ($VENV)"
 if [[ ! -x "$VENV/bin/python" ]]; then

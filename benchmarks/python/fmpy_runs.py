@@ -73,7 +73,10 @@ def main():
             runs = []
             if "c" in which:
                 h0 = cfg["output_step"]
-                runs += [("c", "FMPy CS", "CoSimulation", h0), ("c", "FMPy CS", "CoSimulation", h0 / 10)]
+                runs += [("c", "FMPy CS", "CoSimulation", h0)]
+                # 0.1 ms steps cost seconds per run in FMPy: the first tolerance only by default.
+                if common.full() or rtol == cfg["rtols"][0]:
+                    runs += [("c", "FMPy CS", "CoSimulation", h0 / 10)]
             if "d" in which:
                 runs += [("d", "FMPy ME CVode", "ModelExchange", cfg["output_step"])]
             for group, runner, fmi_type, h in runs:

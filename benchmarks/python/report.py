@@ -371,7 +371,10 @@ def main():
     w("")
     prof = common.OUT / "profile" / "summary.md"
     if prof.exists():
+        stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(prof.stat().st_mtime))
         w("## Profile of b (callgrind)")
+        w("")
+        w(f"Made by `bash scripts/bench.sh --profile` (scripts/profile_cs.sh) at {stamp}.")
         w("")
         w(prof.read_text().strip())
         w("")
