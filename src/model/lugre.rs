@@ -76,11 +76,23 @@ impl LuGre {
 
     /// `d a_z / d v = sgn(v) [g v_s^2 + 2 v^2 (g - f_C/sigma_0)] / (g^2 v_s^2)`.
     /// At `v = 0` the one-sided slopes are `+-1/g`; `sgn(0) = 0` takes their mean.
+    /// Written as `sgn(v)/g (1 + 2 (v/v_s)^2 e (f_S - f_C) / (sigma_0 g))`, with `e` the Stribeck
+    /// shape, so that a tiny `v_s` (where `v_s^2` underflows) gives no `0/0`.
     #[inline]
     pub fn da_z_dv(&self, v: f64) -> f64 {
-        let g = self.g(v);
-        let vs2 = self.v_s * self.v_s;
-        sgn(v) * (g * vs2 + 2.0 * v * v * (g - self.f_c / self.sigma_0)) / (g * g * vs2)
+        let (r2e, e) = self.r2_stribeck(v);
+        let g = (self.f_c + (self.f_s - self.f_c) * e) / self.sigma_0;
+        sgn(v) / g * (1.0 + 2.0 * r2e * (self.f_s - self.f_c) / self.sigma_0 / g)
+    }
+
+    /// `((v/v_s)^2 exp(-(v/v_s)^2), exp(-(v/v_s)^2))`. The product tends to 0 as `v/v_s` grows;
+    /// taking it as 0 once the exponential underflows keeps `inf * 0` from giving a NaN.
+    #[inline]
+    fn r2_stribeck(&self, v: f64) -> (f64, f64) {
+        let r = v / self.v_s;
+        let r2 = r * r;
+        let e = (-r2).exp();
+        (if e > 0.0 { r2 * e } else { 0.0 }, e)
     }
 
     /// `rho_f(v) = 2 - 2 f_C / (f_C + (f_S - f_C) exp(-(v/v_s)^2))`, Eq. (couplingTerm).
@@ -104,13 +116,11 @@ impl LuGre {
     /// Everything the right-hand side and the Jacobian need at `(v, z)`, sharing one exponential.
     #[inline]
     pub fn eval(&self, v: f64, z: f64) -> FrictionEval {
-        let e = self.stribeck(v);
+        let (r2e, e) = self.r2_stribeck(v);
         let g = (self.f_c + (self.f_s - self.f_c) * e) / self.sigma_0;
         let s = sgn(v);
         let a_z = v.abs() / g;
-        let vs2 = self.v_s * self.v_s;
-        let da =
-            s * (g * vs2 + 2.0 * v * v * (self.f_s - self.f_c) * e / self.sigma_0) / (g * g * vs2);
+        let da = s / g * (1.0 + 2.0 * r2e * (self.f_s - self.f_c) / self.sigma_0 / g);
         let z_dot = v - a_z * z;
         let dzdot_dv = 1.0 - z * da;
         FrictionEval {
