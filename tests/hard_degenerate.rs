@@ -545,7 +545,10 @@ fn extreme_parameters_give_finite_model_values() {
                     assert_eq!(s.stable, s.lambda_max < 0.0);
                 }
                 Err(e) => assert!(
-                    matches!(e, AnalysisError::NoEquilibriumWithoutStiffness),
+                    matches!(
+                        e,
+                        AnalysisError::NoEquilibriumWithoutStiffness | AnalysisError::NotComputable
+                    ),
                     "{name} {sys:?}: unexpected {e:?}"
                 ),
             }
@@ -618,4 +621,46 @@ fn external_reference_with_exactly_zero_and_infinite_inputs_is_handled() {
             Err(_) => assert!(finite(&it.state())),
         }
     }
+}
+
+#[test]
+fn analysis_of_overflowing_parameters_ends_with_a_verdict_or_an_error() {
+    // Valid (finite, in range) but extreme values used to make the eigenvalue iteration loop
+    // forever or return NaN. Each call must end within seconds with finite numbers or an error.
+    let d = Params::default();
+    let sub = f64::MIN_POSITIVE / 8.0;
+    let mut cases = vec![];
+    for (name, _) in motion_stage::model::PARAM_BOUNDS {
+        for x in [sub, 1e-150, 1e150, 1e300, f64::MAX] {
+            let mut p = d;
+            p.set(name, x).unwrap();
+            if p.validate().is_ok() {
+                cases.push((name, x, p));
+            }
+        }
+    }
+    let n = cases.len();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for (name, x, p) in cases {
+            for sys in [System::Alpha, System::Beta] {
+                let r = analysis::linear_stability(sys, &p);
+                tx.send((name, x, sys, r.map(|s| s.lambda_max))).unwrap();
+            }
+        }
+    });
+    let mut errors = 0;
+    for _ in 0..2 * n {
+        let (name, x, sys, r) = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("linear_stability did not return within 20 s");
+        match r {
+            Ok(l) => assert!(l.is_finite(), "{name} = {x:e} {sys:?}: lambda_max {l}"),
+            Err(_) => errors += 1,
+        }
+    }
+    println!(
+        "extreme analysis cases: {} runs, {errors} ended with an error",
+        2 * n
+    );
 }

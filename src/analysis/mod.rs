@@ -20,6 +20,9 @@ pub enum AnalysisError {
     NoEquilibriumWithoutStiffness,
     /// The parameter set is invalid.
     Params(crate::model::ParamError),
+    /// Valid but extreme parameters make the linearization overflow, or its eigenvalues do not
+    /// converge: no verdict rather than a NaN or an endless iteration.
+    NotComputable,
 }
 
 impl fmt::Display for AnalysisError {
@@ -34,6 +37,11 @@ impl fmt::Display for AnalysisError {
                 "no equilibrium with k_p = 0 and k_i = 0: nothing balances the friction force"
             ),
             AnalysisError::Params(e) => write!(f, "{e}"),
+            AnalysisError::NotComputable => write!(
+                f,
+                "the linearization overflows or its eigenvalues do not converge for these \
+                 parameter values"
+            ),
         }
     }
 }
@@ -128,7 +136,21 @@ pub fn equilibrium_jacobian(system: System, p: &Params) -> Result<DMatrix<f64>, 
 /// Eigenvalues, `lambda_max` and the Hurwitz verdict at the slipping equilibrium.
 pub fn linear_stability(system: System, p: &Params) -> Result<Stability, AnalysisError> {
     let j = equilibrium_jacobian(system, p)?;
-    let mut eigenvalues: Vec<Complex<f64>> = j.complex_eigenvalues().iter().copied().collect();
+    if !j.iter().all(|v| v.is_finite()) {
+        return Err(AnalysisError::NotComputable);
+    }
+    // nalgebra's `complex_eigenvalues` iterates without limit; a bounded Schur iteration cannot
+    // hang the caller (an FMU inside someone's simulator).
+    let schur = j
+        .try_schur(f64::EPSILON, 10_000)
+        .ok_or(AnalysisError::NotComputable)?;
+    let mut eigenvalues: Vec<Complex<f64>> = schur.complex_eigenvalues().iter().copied().collect();
+    if !eigenvalues
+        .iter()
+        .all(|c| c.re.is_finite() && c.im.is_finite())
+    {
+        return Err(AnalysisError::NotComputable);
+    }
     eigenvalues.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     let lambda_max = eigenvalues
         .iter()

@@ -319,8 +319,10 @@ pub trait StageModel<const N: usize>: OdeSystem<N> {
     fn state_nominals(&self) -> SVector<f64, N>;
 }
 
+/// `f_C / sigma_0`, kept in `[MIN_POSITIVE, 1 m]`: extreme but valid parameters (a subnormal
+/// `sigma_0`) must not give an infinite or zero nominal, which importers use as a tolerance scale.
 fn nominal_z(p: &Params) -> f64 {
-    p.f_c / p.sigma_0
+    (p.f_c / p.sigma_0).clamp(f64::MIN_POSITIVE, 1.0)
 }
 
 impl StageModel<4> for Alpha {
