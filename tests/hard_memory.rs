@@ -102,7 +102,11 @@ fn measure(what: &str, cycles: u64, mut f: impl FnMut(u64)) -> (u64, u64, i64) {
 #[test]
 fn resident_memory_stays_bounded() {
     // 100,000 in release; a debug build (plain `cargo test`) runs 10,000 to stay quick.
-    let default = if cfg!(debug_assertions) { 10_000 } else { 100_000 };
+    let default = if cfg!(debug_assertions) {
+        10_000
+    } else {
+        100_000
+    };
     let cycles = hard_common::env_u64("MEMORY_CYCLES", default);
     let models = [
         ModelDescription::load("MotionStageAlpha"),

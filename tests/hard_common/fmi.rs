@@ -282,13 +282,16 @@ fn attr(tag: &str, name: &str) -> Option<String> {
 }
 
 impl ModelDescription {
-    /// Reads `modelDescription/<id>.xml` of this crate.
+    /// The model description the library generates (the same text fmu-build writes into the
+    /// FMU and into `modelDescription/<id>.xml`, which the FMI layer's golden test compares).
     pub fn load(model_identifier: &str) -> Self {
-        let path = format!(
-            "{}/modelDescription/{model_identifier}.xml",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        let xml = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        use motion_stage::model::System;
+        let system = match model_identifier {
+            "MotionStageAlpha" => System::Alpha,
+            "MotionStageBeta" => System::Beta,
+            other => panic!("unknown model {other}"),
+        };
+        let xml = motion_stage::instance::model_description::model_description_xml(system);
         let root = &xml[xml.find("<fmiModelDescription").expect("root element")..];
         let root_tag = &root[..root.find('>').unwrap()];
         let guid = attr(root_tag, "guid").expect("guid");
