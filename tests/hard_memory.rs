@@ -1,11 +1,11 @@
 //! Resident memory under churn, measured as VmRSS of this process (/proc/self/status):
 //! 100,000 instantiate / initialize / step / free cycles, and 100,000 get / set / free FMU-state
-//! cycles (plus serialize / deserialize), each after a warm-up of 2,000 cycles. Bound: growth
+//! cycles (plus serialize / deserialize), each after a warm-up of 2,000 cycles (500 in debug). Bound: growth
 //! after warm-up below 8 MiB (a leak of one 100-byte block per cycle would already be ~10 MiB).
 //!
 //! One #[test] runs both phases in sequence, so no other test of this binary allocates
 //! meanwhile. Full run: `cargo test --release --test hard_memory -- --nocapture` (100,000 cycles
-//! each); plain `cargo test` (debug) runs 10,000; `MEMORY_CYCLES` sets the count.
+//! each); plain `cargo test` (debug) runs 2,000; `MEMORY_CYCLES` sets the count.
 
 #[path = "hard_common/fmi.rs"]
 mod fmi;
@@ -18,7 +18,7 @@ use std::ptr;
 use motion_stage as _;
 
 const BOUND_KIB: u64 = 8 * 1024;
-const WARMUP: u64 = 2_000;
+const WARMUP: u64 = if cfg!(debug_assertions) { 500 } else { 2_000 };
 
 fn lifecycle(md: &ModelDescription, ty: i32, k: u64) {
     let fmu = Fmu::instantiate(md, ty, "mem", false);
@@ -101,7 +101,7 @@ fn measure(what: &str, cycles: u64, mut f: impl FnMut(u64)) -> (u64, u64, i64) {
 
 #[test]
 fn resident_memory_stays_bounded() {
-    // 100,000 in release; a debug build (plain `cargo test`) runs 10,000 to stay quick.
+    // 100,000 in release; a debug build (plain `cargo test`) runs 2,000 to stay quick.
     let default = if cfg!(debug_assertions) {
         10_000
     } else {
