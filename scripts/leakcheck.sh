@@ -12,6 +12,7 @@ ROOT=$PWD
 OUT=$ROOT/target/leakcheck
 VENV=${LEAK_VENV:-$ROOT/target/leakcheck-venv}
 CYCLES=${LEAK_CYCLES:-20}
+FMU_DIR=${CARGO_TARGET_DIR:-$ROOT/target}/fmu
 mkdir -p "$OUT"
 
 command -v valgrind >/dev/null || { echo "leakcheck: valgrind not installed" >&2; exit 2; }
@@ -20,7 +21,7 @@ if [ -z "${LEAK_NO_BUILD:-}" ]; then
     cargo run --release -q -p fmu-build
 fi
 for f in MotionStageAlpha MotionStageBeta; do
-    [ -f "target/fmu/$f.fmu" ] || { echo "leakcheck: target/fmu/$f.fmu missing" >&2; exit 2; }
+    [ -f "$FMU_DIR/$f.fmu" ] || { echo "leakcheck: $FMU_DIR/$f.fmu missing" >&2; exit 2; }
 done
 
 if [ ! -x "$VENV/bin/python" ]; then
@@ -33,7 +34,7 @@ fi
 PYTHONMALLOC=malloc valgrind --tool=memcheck --leak-check=full \
     --show-leak-kinds=definite,indirect,possible --num-callers=50 \
     --log-file="$OUT/valgrind.log" \
-    "$VENV/bin/python" tests/python/leak_driver.py "$ROOT/target/fmu" "$CYCLES" | tee "$OUT/driver.log"
+    "$VENV/bin/python" tests/python/leak_driver.py "$FMU_DIR" "$CYCLES" | tee "$OUT/driver.log"
 
 python3 - "$OUT/valgrind.log" <<'PY'
 import re, sys
