@@ -40,13 +40,15 @@ python3 - "$OUT/valgrind.log" <<'PY'
 import re, sys
 log = open(sys.argv[1]).read()
 # Loss records start with "N bytes in M blocks are <kind> lost in loss record i of n".
+# A frame of the library: its file name, a Rust path of the crate, or an exported fmi2 function.
+LIB = r"MotionStage(Alpha|Beta)\.so|motion_stage::|: fmi2[A-Z]\w* \(|(exports|core|mod|fmu_state)\.rs:\d+"
 records = re.split(r"\n==\d+== \n", log)
 ours = [r for r in records
         if re.search(r"are (definitely|indirectly|possibly) lost", r)
-        and re.search(r"MotionStage(Alpha|Beta)\.so|motion_stage", r)]
+        and re.search(LIB, r)]
 errors = [r for r in records
           if re.search(r"(Invalid (read|write|free)|uninitialised|Mismatched free)", r)
-          and re.search(r"MotionStage(Alpha|Beta)\.so|motion_stage", r)]
+          and re.search(LIB, r)]
 summary = re.findall(r"==\d+==\s+(definitely lost|indirectly lost|possibly lost|still reachable): (.*)", log)
 print("valgrind leak summary of the whole process (Python included):")
 for k, v in summary:
