@@ -8,7 +8,7 @@ few refused calls (error paths allocate log messages). Usage: leak_driver.py FMU
 import os
 import shutil
 import sys
-import tempfile
+from ctypes import c_double
 
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave, FMU2Model
@@ -58,7 +58,9 @@ def cycles(path, n):
             me.enterInitializationMode()
             me.exitInitializationMode()
             me.enterContinuousTimeMode()
-            me.getDerivatives()
+            nx = md.numberOfContinuousStates
+            dx = (c_double * nx)()
+            me.getDerivatives(dx, nx)
             me.terminate()
             me.freeInstance()
     finally:
