@@ -98,12 +98,11 @@ where
     let stage = Stage::<N>::new(Params::default(), Options::default());
     let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::zeros());
-    // The FMU's clock adds up the step sizes.
-    let mut t = 0.0;
+    // Each step ends on the importer's clock: currentCommunicationPoint + h, with the
+    // communication points k h that `fmu_run` passes.
     (0..steps)
-        .map(|_| {
-            t += h;
-            integ.integrate_to(&stage, t).unwrap();
+        .map(|k| {
+            integ.integrate_to(&stage, k as f64 * h + h).unwrap();
             integ.state()
         })
         .collect()
@@ -144,7 +143,7 @@ fn outputs_follow_their_definitions() {
     for k in 0..200 {
         assert_eq!(f.step(k as f64 * h, h), OK);
     }
-    let t = (0..200).fold(0.0, |t, _| t + h);
+    let t = 199.0 * h + h;
     let [q_t, q_b, v_t, v_b] = [
         f.real(VR_Q_T),
         f.real(VR_Q_B),

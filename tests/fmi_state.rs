@@ -214,22 +214,29 @@ fn instances_are_independent_across_threads() {
     }
 }
 
-/// The continuation depends on the state and the step sizes only, not on how the importer
-/// rounds its communication points (they must agree within the tolerance).
+/// Each step ends on the importer's clock, `currentCommunicationPoint + h`, however the importer
+/// forms its points (here by accumulation, which drifts from k h), and a restored state fed the
+/// same points continues bit for bit.
 #[test]
-fn continuation_is_independent_of_communication_point_rounding() {
+fn steps_end_on_the_importers_clock() {
     let f = Fmu::cs(System::Beta);
     f.init();
+    let v_r = motion_stage::model::Params::default().v_r;
     let mut t = 0.0;
     for _ in 0..300 {
         assert_eq!(f.step(t, 1e-3), OK);
         t += 1e-3;
+        assert_eq!(
+            f.real(VR_R_REF),
+            v_r * t,
+            "r_ref = v_r t at the communication point"
+        );
     }
     assert_ne!(t, 0.3, "accumulated time differs from 0.3 in the last bits");
     let mut st: fmi2FMUstate = ptr::null_mut();
     assert_eq!(fmi2GetFMUstate(f.c, &mut st), OK);
-    let accumulated = run(&f, t, 100, 1e-3);
+    let first = run(&f, t, 100, 1e-3);
     assert_eq!(fmi2SetFMUstate(f.c, st), OK);
-    assert_eq!(run(&f, 0.3, 100, 1e-3), accumulated);
+    assert_eq!(run(&f, t, 100, 1e-3), first);
     assert_eq!(fmi2FreeFMUstate(f.c, &mut st), OK);
 }

@@ -172,6 +172,16 @@ where
                 Slot::LambdaMax => self.stability().0,
                 _ => return Err(Self::kind_error(v, "Real")),
             };
+            // lambda_max is NaN by design when no slipping equilibrium exists (a warning was
+            // logged at exitInitializationMode); any other non-finite value is a failure.
+            if !out[k].is_finite() && v.slot != Slot::LambdaMax {
+                return Err(format!(
+                    "{} = {} is not finite at t = {}",
+                    describe(v),
+                    out[k],
+                    self.time
+                ));
+            }
         }
         Ok(())
     }
@@ -511,9 +521,16 @@ where
                 self.time
             ));
         }
-        // The step starts at the FMU's own time (equal to `tc` within the tolerance), so a
-        // restored state continues identically whatever rounding the importer's clock has.
-        let t_end = self.time + h;
+        // The step ends on the importer's clock, `tc + h`: summing step sizes here would drift
+        // from it (1e-12 relative after 1e5 steps of 1 ms). `tc` equals the FMU's time within
+        // the tolerance, so a restored state fed the same `tc` continues identically.
+        let t_end = tc + h;
+        if t_end <= self.time {
+            return Err(format!(
+                "communicationStepSize = {h} is below the time resolution at t = {}",
+                self.time
+            ));
+        }
         if let Some(stop) = self.stop_time {
             if t_end > stop + TIME_RTOL * stop.abs().max(h) {
                 return Err(format!(
@@ -644,6 +661,14 @@ where
                 }
                 _ => f64::NAN,
             };
+            if !out[k].is_finite() {
+                return Err(format!(
+                    "derivative of {} = {} is not finite at t = {}",
+                    describe(v),
+                    out[k],
+                    self.time
+                ));
+            }
         }
         Ok(())
     }
@@ -713,6 +738,9 @@ where
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Result<(), Rejected> {
+        if let Some(d) = dv_known.iter().find(|d| !d.is_finite()) {
+            return Err(format!("dvKnown = {d}: allowed are finite values"));
+        }
         let sys = self.system();
         let mut seed_x = SVector::<f64, N>::zeros();
         let mut seed_u = SVector::<f64, 4>::zeros();
@@ -750,6 +778,12 @@ where
                     ))
                 }
             };
+        }
+        if let Some(d) = dv_unknown.iter().find(|d| !d.is_finite()) {
+            return Err(format!(
+                "directional derivative {d} is not finite at t = {}",
+                self.time
+            ));
         }
         Ok(())
     }
