@@ -1253,7 +1253,9 @@ impl Fuzzer {
                 wild: b.wild || (set && !vals_tame),
                 ..*b
             };
-            if orders_ok && (vals_tame || !set) && b.st != Err && !(b.wild && !set) {
+            // A get after an accepted extreme value may be refused for a non-finite result.
+            let may_be_non_finite = b.wild && !set;
+            if orders_ok && (vals_tame || !set) && b.st != Err && !may_be_non_finite {
                 vec![(OKW, nb)]
             } else {
                 let mut o = vec![(OKW, nb)];
