@@ -454,7 +454,7 @@ fn gains_retuned_between_steps_update_lambda_max() {
 }
 
 #[test]
-fn no_slipping_equilibrium_gives_nan_and_a_warning() {
+fn no_slipping_equilibrium_gives_a_warning_and_an_undefined_lambda_max() {
     let f = Fmu::cs(System::Beta);
     assert_eq!(f.set_real(VR_V_R, 0.0), OK);
     assert_eq!(fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0), OK);
@@ -463,10 +463,19 @@ fn no_slipping_equilibrium_gives_nan_and_a_warning() {
     let rec = f.log.take();
     assert!(
         rec.iter()
-            .any(|r| r.status == fmi2Warning && r.message.contains("lambda_max = NaN")),
+            .any(|r| r.status == fmi2Warning && r.message.contains("lambda_max is undefined")),
         "{rec:?}"
     );
-    assert!(f.real(VR_LAMBDA_MAX).is_nan());
+    let mut lm = [0.0];
+    assert_eq!(
+        fmi2GetReal(f.c, [VR_LAMBDA_MAX].as_ptr(), 1, lm.as_mut_ptr()),
+        fmi2Error
+    );
+    assert!(f
+        .log
+        .take()
+        .iter()
+        .any(|r| r.status == fmi2Error && r.message.contains("v_r = 0")));
     assert!(!f.boolean(VR_LINEARLY_STABLE));
     assert_eq!(f.step(0.0, 1e-3), OK);
 }

@@ -1,5 +1,5 @@
 //! Degenerate physics through the FMU (Co-Simulation, both models): v_r = 0 (pure sticking: the
-//! FMU documents lambda_max = NaN and linearly_stable = false, with a logged warning), k_i = 0,
+//! FMU refuses lambda_max as undefined and reports linearly_stable = false, with a logged warning), k_i = 0,
 //! c_FI = 0, and extreme parameter values inside the allowed ranges. Every doStep either returns
 //! OK with finite outputs or fmi2Error; never OK with a NaN.
 
@@ -46,15 +46,13 @@ fn sticking_stage_reports_no_equilibrium_and_stays_at_rest() {
         let md = ModelDescription::load(id);
         let (fmu, r) = run(&md, &[("v_r", 0.0)]);
         assert_eq!(r, Ok(200));
-        let (s, y) = fmu.get_real(&[md.vr("lambda_max"), md.vr("q_t"), md.vr("F_control")]);
-        assert_eq!(s, OK);
-        assert!(
-            y[0].is_nan(),
-            "{id}: lambda_max = {} without an equilibrium",
-            y[0]
-        );
+        // lambda_max is undefined without an equilibrium: refused, never OK with NaN.
+        let (s, _) = fmu.get_real(&[md.vr("lambda_max")]);
+        assert_eq!(s, ERROR, "{id}: lambda_max without an equilibrium");
+        let (s, y) = fmu.get_real(&[md.vr("q_t"), md.vr("F_control")]);
+        assert_eq!(s, OK, "{id}: the instance stays usable after the refusal");
         assert_eq!(
-            &y[1..],
+            &y[..],
             &[0.0, 0.0],
             "{id}: the stage must stay exactly at rest"
         );

@@ -136,8 +136,8 @@ where
             Err(e) => {
                 self.stability = Some((f64::NAN, false));
                 Some(format!(
-                    "linear stability analysis not available ({e}): lambda_max = NaN, \
-                     linearly_stable = false"
+                    "linear stability analysis not available ({e}): lambda_max is undefined \
+                     (fmi2GetReal refuses it), linearly_stable = false"
                 ))
             }
         }
@@ -172,15 +172,24 @@ where
                 Slot::LambdaMax => self.stability().0,
                 _ => return Err(Self::kind_error(v, "Real")),
             };
-            // lambda_max is NaN by design when no slipping equilibrium exists (a warning was
-            // logged at exitInitializationMode); any other non-finite value is a failure.
-            if !out[k].is_finite() && v.slot != Slot::LambdaMax {
-                return Err(format!(
-                    "{} = {} is not finite at t = {}",
-                    describe(v),
-                    out[k],
-                    self.time
-                ));
+            // Never OK with a non-finite value. lambda_max is undefined when no slipping
+            // equilibrium exists (v_r = 0; a warning was logged at exitInitializationMode).
+            if !out[k].is_finite() {
+                return Err(if v.slot == Slot::LambdaMax {
+                    format!(
+                        "{} is undefined: no linear analysis at the slipping equilibrium for \
+                         v_r = {} and the current parameters",
+                        describe(v),
+                        self.stage.params.v_r
+                    )
+                } else {
+                    format!(
+                        "{} = {} is not finite at t = {}",
+                        describe(v),
+                        out[k],
+                        self.time
+                    )
+                });
             }
         }
         Ok(())

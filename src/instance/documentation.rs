@@ -102,7 +102,8 @@ ramp r = v_r t or the inputs r, r_dot, r_ddot (<code>reference_source</code>); w
 lands exactly on every communication point. <code>lambda_max</code> and
 <code>linearly_stable</code> are the paper's linear stability analysis at the slipping
 equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d are retuned.
-With v_r = 0 there is no slipping equilibrium: lambda_max is NaN and a warning is logged.</p>
+With v_r = 0 there is no slipping equilibrium: a warning is logged, linearly_stable is false and
+fmi2GetReal refuses lambda_max as undefined (never fmi2OK with NaN).</p>
 
 <h2>Figures</h2>
 {figures}
