@@ -1524,6 +1524,7 @@ impl Fuzzer {
             .collect();
         // A non-finite seed must be refused (never OK with NaN); FUZZ_ALLOW=dd_nan tolerates it.
         let dv_bad = dv.iter().any(|x| !x.is_finite()) && !allowed("dd_nan");
+        let dv_tame = dv.iter().all(|x| x.abs() <= 1e100);
         let null = self.rng.chance(0.05);
         let mut out = vec![f64::NAN; nu];
         let e0 = self.errors(i);
@@ -1546,7 +1547,8 @@ impl Fuzzer {
             if !in_st(b, GETTABLE) || null || !known || dv_bad {
                 return refused(b);
             }
-            if canonical && matches!(b.st, Event | Cont | Step | Term) && !b.wild {
+            // A huge finite seed can overflow the product: then refused, never OK with inf.
+            if canonical && matches!(b.st, Event | Cont | Step | Term) && !b.wild && dv_tame {
                 ok_same(b)
             } else {
                 either(b)
