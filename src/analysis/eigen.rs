@@ -128,6 +128,15 @@ where
         })?,
     };
     let len = N;
+    // Finite entries can still overflow in the iteration (e.g. sigma_1 = 1e300): no verdict then.
+    if !values[..len]
+        .iter()
+        .all(|c| c.re.is_finite() && c.im.is_finite())
+    {
+        return Err(AnalysisError::NumericalFailure {
+            reason: "the eigenvalues overflow for these parameter values",
+        });
+    }
     values[..len].sort_unstable_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
     Ok(Spectrum { len, values })
 }
