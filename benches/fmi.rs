@@ -62,11 +62,9 @@ fn rust_api_run(steps: usize, h: f64, read: bool) -> f64 {
     let settings = Settings::with_nominals(Method::Auto, 1e-6, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::<f64, 6>::zeros());
     let mut acc = 0.0;
-    // The FMU's clock adds up the step sizes.
-    let mut t = 0.0;
-    for _ in 0..steps {
-        t += h;
-        integ.integrate_to(&stage, t).unwrap();
+    // The same targets as doStep: currentCommunicationPoint k h plus h.
+    for k in 0..steps {
+        integ.integrate_to(&stage, k as f64 * h + h).unwrap();
         if read {
             acc += integ.state()[0];
         }
