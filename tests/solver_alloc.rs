@@ -5,32 +5,9 @@ use motion_stage::model::params::Params;
 use motion_stage::model::stage::{Beta, Stage, StageModel};
 use motion_stage::solver::{Integrator, Method, Settings};
 use nalgebra::SVector;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    /// Counts only on the thread under test (the test harness allocates on others).
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod alloc_counter;
+use alloc_counter::{ALLOCATIONS, COUNTING};
+use std::sync::atomic::Ordering;
 
 #[test]
 fn integrate_to_does_not_allocate() {
