@@ -12,4 +12,13 @@ pub trait OdeSystem<const N: usize> {
 
     /// Jacobian `df/dx` at `(t, x)`. Must not allocate.
     fn jacobian(&self, t: f64, x: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+
+    /// Which smooth piece of `f` the point `(t, x)` lies in: `f` must be smooth while the value
+    /// stays the same and may have a kink where it changes (LuGre's `|v|` at `v = 0`). The
+    /// integrators test a step whose stages see more than one piece more strictly, since their
+    /// error estimates assume a smooth `f`. The default, one piece, claims `f` smooth everywhere.
+    #[inline]
+    fn piece(&self, _t: f64, _x: &SVector<f64, N>) -> u32 {
+        0
+    }
 }

@@ -487,3 +487,68 @@ fn serialized_run_continues_bit_for_bit() {
         assert_eq!(a.stats(), b.stats());
     }
 }
+
+/// `x' = |cos t|`, kinked at every zero of `cos t`: `x(t) = 2n + (-1)^n sin t` with
+/// `n = floor(t/pi + 1/2)`. `Kinked(true)` names its smooth pieces, `Kinked(false)` claims to be
+/// smooth everywhere (the default of [`OdeSystem::piece`]).
+struct Kinked(bool);
+impl Kinked {
+    fn exact(t: f64) -> f64 {
+        let n = (t / std::f64::consts::PI + 0.5).floor();
+        let sign = if n as i64 % 2 == 0 { 1.0 } else { -1.0 };
+        2.0 * n + sign * t.sin()
+    }
+}
+impl OdeSystem<1> for Kinked {
+    fn rhs(&self, t: f64, _x: &Vector1<f64>) -> Vector1<f64> {
+        Vector1::new(t.cos().abs())
+    }
+    fn jacobian(&self, _t: f64, _x: &Vector1<f64>) -> SMatrix<f64, 1, 1> {
+        SMatrix::<f64, 1, 1>::new(0.0)
+    }
+    fn piece(&self, t: f64, _x: &Vector1<f64>) -> u32 {
+        if self.0 {
+            u32::from(t.cos() >= 0.0)
+        } else {
+            0
+        }
+    }
+}
+
+/// Worst error of `x` over a 1 ms output grid to t = 20 (dense output included), and the stats.
+fn kinked_run(method: Method, named: bool, rtol: f64) -> (f64, motion_stage::solver::Stats) {
+    let s = Settings::with_nominals(method, rtol, &Vector1::new(1.0));
+    let mut ig = Integrator::new(s, 0.0, Vector1::new(0.0));
+    let mut worst: f64 = 0.0;
+    for i in 1..=20_000u32 {
+        let t = f64::from(i) * 1e-3;
+        ig.integrate_to(&Kinked(named), t).unwrap();
+        worst = worst.max((ig.state()[0] - Kinked::exact(t)).abs());
+    }
+    (worst, ig.stats())
+}
+
+#[test]
+fn steps_across_a_named_kink_are_checked_by_the_defect_and_only_those() {
+    let rtol = 1e-8;
+    let range = Kinked::exact(20.0) - Kinked::exact(0.0);
+    for method in [Method::Explicit, Method::Implicit] {
+        let (err, st) = kinked_run(method, true, rtol);
+        let (err_blind, _) = kinked_run(method, false, rtol);
+        eprintln!("{method:?}: error {err:.2e} (claimed smooth: {err_blind:.2e}), {st:?}");
+        assert!(err < 10.0 * rtol * range, "{method:?}: error {err:e}");
+        if method == Method::Explicit {
+            // Blind to the kinks, DOPRI5's error estimate misses them.
+            assert!(err_blind > 5.0 * err, "{err_blind:e} vs {err:e}");
+        }
+    }
+    // DOPRI5 calls f six times per trial, seven on the trials across one of the six kinks in
+    // 20 s (plus two calls to start).
+    let (_, st) = kinked_run(Method::Explicit, true, rtol);
+    let trials = st.steps + st.rejected_steps;
+    let extra = st.rhs_evals - 2 - 6 * trials;
+    assert!(
+        extra > 0 && extra <= 6 * 15,
+        "{extra} defect checks, {st:?}"
+    );
+}

@@ -49,10 +49,23 @@ impl From<&Params> for LuGre {
 }
 
 impl LuGre {
+    /// `v / v_s` as `v (1/v_s)`: the reciprocal does not depend on the state, so its division
+    /// runs beside the computation of `v` instead of after it (on the right-hand side's critical
+    /// path, before the exponential). A subnormal `v_s` has no finite reciprocal and divides.
+    #[inline]
+    fn ratio(&self, v: f64) -> f64 {
+        let inv = 1.0 / self.v_s;
+        if inv.is_finite() {
+            v * inv
+        } else {
+            v / self.v_s
+        }
+    }
+
     /// `exp(-(v/v_s)^2)`, the Stribeck shape.
     #[inline]
     fn stribeck(&self, v: f64) -> f64 {
-        let r = v / self.v_s;
+        let r = self.ratio(v);
         (-r * r).exp()
     }
 
@@ -89,7 +102,7 @@ impl LuGre {
     /// taking it as 0 once the exponential underflows keeps `inf * 0` from giving a NaN.
     #[inline]
     fn r2_stribeck(&self, v: f64) -> (f64, f64) {
-        let r = v / self.v_s;
+        let r = self.ratio(v);
         let r2 = r * r;
         let e = (-r2).exp();
         (if e > 0.0 { r2 * e } else { 0.0 }, e)

@@ -259,6 +259,18 @@ impl OdeSystem<4> for Alpha {
         );
         j
     }
+
+    /// The sign of the sliding velocity `v_t`: `|v|` in `a_z` has its kink at `v = 0`.
+    #[inline]
+    fn piece(&self, _t: f64, x: &SVector<f64, 4>) -> u32 {
+        sign_piece(x[1])
+    }
+}
+
+/// `0`, `1`, `2` for a negative, zero, positive sliding velocity.
+#[inline]
+fn sign_piece(v: f64) -> u32 {
+    u32::from(v >= 0.0) + u32::from(v > 0.0)
 }
 
 impl OdeSystem<6> for Beta {
@@ -299,6 +311,12 @@ impl OdeSystem<6> for Beta {
             1.0,               0.0,     0.0,               0.0,                       0.0,               0.0,
         ]);
         j
+    }
+
+    /// The sign of the bearing velocity `v_b`, the LuGre sliding velocity of System beta.
+    #[inline]
+    fn piece(&self, _t: f64, x: &SVector<f64, 6>) -> u32 {
+        sign_piece(x[3])
     }
 }
 

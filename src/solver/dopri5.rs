@@ -4,12 +4,13 @@
 //!
 //! The error estimate of the pair assumes a smooth right-hand side. Across a kink (LuGre's `|v|`
 //! at a velocity reversal) it can be 50 times too small, and the step is accepted with an error far
-//! above the tolerance. So each trial also measures the defect of the continuous extension at
-//! mid-step, `h (u'(t + h/2) - f(t + h/2, u(t + h/2)))`, one more right-hand side call. On smooth
-//! solutions it is of the same order `h^5` as the pair's estimate and about as large; at a kink it
-//! is much larger. The step is judged by the larger of the two (the defect divided by
-//! [`DEFECT_WEIGHT`]). This also certifies the accuracy of the values served from the dense
-//! output.
+//! above the tolerance. So a trial whose stages see more than one smooth piece of `f`
+//! ([`OdeSystem::piece`]) also measures the defect of the continuous extension at mid-step,
+//! `h (u'(t + h/2) - f(t + h/2, u(t + h/2)))`, one more right-hand side call. On smooth
+//! solutions it is of the same order `h^5` as the pair's estimate and about as large (so smooth
+//! steps skip it); at a kink it is much larger. Such a step is judged by the larger of the two
+//! (the defect divided by [`DEFECT_WEIGHT`]), which also certifies the values served from its
+//! dense output.
 
 use nalgebra::SVector;
 
@@ -61,9 +62,6 @@ pub(super) const DEFECT_WEIGHT: f64 = 2.0;
 /// local errors, and the tolerance is meant for the global error.
 pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 5.0;
 
-/// Right-hand side calls per trial step.
-pub(super) const RHS_PER_STEP: u64 = 7;
-
 /// One trial step with the continuous extension over it.
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
@@ -74,12 +72,15 @@ pub(super) struct Trial<const N: usize> {
     /// Weighted RMS error estimate, the larger of the pair's and the weighted defect; accept
     /// when `<= 1`. Not finite if a stage was not.
     pub err: f64,
-    /// `h |lambda|` estimate, `h ||k7 - k6|| / ||x1 - x6||` (0 unless asked for); DOPRI5's
-    /// stability boundary is about 3.3 along the negative real axis.
-    pub h_lambda: f64,
+    /// Right-hand side calls made: 6, or 7 with the mid-step defect.
+    pub rhs_calls: u64,
+    /// Whether `h |lambda| > h_lambda_max` for the estimate `|lambda| = ||k7 - k6|| / ||x1 - x6||`
+    /// (only when asked for); DOPRI5's stability boundary is about 3.3 on the negative real axis.
+    pub stiff: bool,
 }
 
-/// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Seven right-hand side calls.
+/// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls, seven
+/// when the stages cross a kink.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -89,19 +90,25 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     h: f64,
     rtol: f64,
     atol: &SVector<f64, N>,
-    stiffness: bool,
+    h_lambda_max: Option<f64>,
 ) -> Trial<N> {
-    let k2 = sys.rhs(t + C2 * h, &(x + k1 * (h * A21)));
-    let k3 = sys.rhs(t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
-    let k4 = sys.rhs(t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h));
-    let k5 = sys.rhs(
+    let piece = sys.piece(t, x);
+    let mut smooth = true;
+    let mut stage = |tc: f64, y: SVector<f64, N>| {
+        smooth &= sys.piece(tc, &y) == piece;
+        sys.rhs(tc, &y)
+    };
+    let k2 = stage(t + C2 * h, x + k1 * (h * A21));
+    let k3 = stage(t + C3 * h, x + (k1 * A31 + k2 * A32) * h);
+    let k4 = stage(t + C4 * h, x + (k1 * A41 + k2 * A42 + k3 * A43) * h);
+    let k5 = stage(
         t + C5 * h,
-        &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+        x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h,
     );
     let x6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
-    let k6 = sys.rhs(t + h, &x6);
+    let k6 = stage(t + h, x6);
     let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
-    let k7 = sys.rhs(t + h, &x1);
+    let k7 = stage(t + h, x1);
     let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
     let w = weights(x, &x1, rtol, atol);
     // Continuous extension (Hairer's CONTD5).
@@ -110,28 +117,32 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let c3 = c1 - k7 * h - c2;
     let c4 = (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h;
     let dense = [*x, c1, c2, c3, c4];
-    // At s = 1/2: u = c0 + (c1 + p/2)/2 with p = c2 + (c3 + c4/2)/2, and h u' = c1 + c3/4.
-    let p = c2 + (c3 + c4 * 0.5) * 0.5;
-    let u_mid = x + (c1 + p * 0.5) * 0.5;
-    let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
-    let defect = f_mid * h - (c1 + c3 * 0.25);
-    let err = if finite(&x1) && finite(&k7) && finite(&f_mid) {
-        err_norm(&e, &w).max(err_norm(&defect, &w) / DEFECT_WEIGHT)
-    } else {
-        f64::NAN
-    };
-    let den = if stiffness { wms(&(x1 - x6), &w) } else { 0.0 };
-    let h_lambda = if den > 0.0 {
-        h * (wms(&(k7 - k6), &w) / den).sqrt()
-    } else {
-        0.0
-    };
+    let mut rhs_calls = 6;
+    let mut ok = finite(&x1) && finite(&k7);
+    let mut err = err_norm(&e, &w);
+    if !smooth {
+        // At s = 1/2: u = c0 + (c1 + p/2)/2 with p = c2 + (c3 + c4/2)/2, and h u' = c1 + c3/4.
+        let p = c2 + (c3 + c4 * 0.5) * 0.5;
+        let u_mid = x + (c1 + p * 0.5) * 0.5;
+        let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
+        rhs_calls += 1;
+        let defect = f_mid * h - (c1 + c3 * 0.25);
+        ok &= finite(&f_mid);
+        err = err.max(err_norm(&defect, &w) / DEFECT_WEIGHT);
+    }
+    if !ok {
+        err = f64::NAN;
+    }
+    // Compared squared, without a division or a root: this runs after every step of `auto`.
+    let stiff =
+        h_lambda_max.is_some_and(|m| (h * h) * wms(&(k7 - k6), &w) > (m * m) * wms(&(x1 - x6), &w));
     Trial {
         x1,
         k7,
         dense,
         err,
-        h_lambda,
+        rhs_calls,
+        stiff,
     }
 }
 

@@ -559,8 +559,9 @@ impl<const N: usize> Integrator<N> {
         let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
         let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
         let auto = self.settings.method == Method::Auto;
-        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, auto);
-        self.stats.rhs_evals += dopri5::RHS_PER_STEP;
+        let stiffness = auto.then_some(STIFF_H_LAMBDA);
+        let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, stiffness);
+        self.stats.rhs_evals += tr.rhs_calls;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
@@ -587,7 +588,7 @@ impl<const N: usize> Integrator<N> {
             self.stats.steps += 1;
             self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
             if self.settings.method == Method::Auto {
-                if tr.h_lambda > STIFF_H_LAMBDA {
+                if tr.stiff {
                     self.nonstiff_hits = 0;
                     self.stiff_hits += 1;
                     if self.stiff_hits >= STIFF_HITS {
@@ -653,7 +654,7 @@ impl<const N: usize> Integrator<N> {
             rtol,
             &atol,
         );
-        self.stats.rhs_evals += rodas4::RHS_PER_STEP;
+        self.stats.rhs_evals += tr.rhs_calls;
         let err = tr.err;
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);

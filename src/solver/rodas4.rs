@@ -4,12 +4,13 @@
 //! right choice for a handful of states. Written in the `U_i` variables of Hairer's code:
 //! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`.
 //!
-//! The embedded estimate controls the end point only; between the end points the dense output
-//! can be off by far more than the tolerance on long steps. So each trial also measures the
-//! mid-step defect of the dense output, `h (u' - f(t + h/2, u))`, filtered by
-//! `(I - gamma h J)^-1` (Shampine's filter: on stiff components the raw defect is the
-//! interpolation error times `h lambda`; filtered it is about the error itself), and the step is
-//! judged by the larger of the two estimates.
+//! The embedded estimate assumes a smooth `f` and controls the end point only; across a kink
+//! (LuGre's `|v|` at `v = 0`) both it and the dense output between the end points can be off by
+//! far more than the tolerance. So a trial whose stages see more than one smooth piece of `f`
+//! ([`OdeSystem::piece`]) also measures the mid-step defect of the dense output,
+//! `h (u' - f(t + h/2, u))`, filtered by `(I - gamma h J)^-1` (Shampine's filter: on stiff
+//! components the raw defect is the interpolation error times `h lambda`; filtered it is about
+//! the error itself), and the step is judged by the larger of the two estimates.
 
 use nalgebra::{SMatrix, SVector};
 
@@ -186,9 +187,6 @@ pub(super) const DEFECT_WEIGHT: f64 = 2.0;
 /// local errors, and the tolerance is meant for the global error.
 pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 5.0;
 
-/// Right-hand side calls per trial step.
-pub(super) const RHS_PER_STEP: u64 = 6;
-
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
     /// Dense output coefficients, see [`eval`].
@@ -196,10 +194,13 @@ pub(super) struct Trial<const N: usize> {
     /// Weighted RMS of the difference between the order-4 and order-3 solutions, or of the
     /// weighted filtered defect if larger.
     pub err: f64,
+    /// Right-hand side calls made: 5, or 6 with the mid-step defect.
+    pub rhs_calls: u64,
 }
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
-/// factored iteration matrix for this `h`. Six right-hand side calls.
+/// factored iteration matrix for this `h`. Five right-hand side calls, six when the stages
+/// cross a kink.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -212,38 +213,52 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     rtol: f64,
     atol: &SVector<f64, N>,
 ) -> Trial<N> {
+    let piece = sys.piece(t, x);
+    let mut smooth = true;
+    let mut stage = |tc: f64, y: &SVector<f64, N>| {
+        smooth &= sys.piece(tc, y) == piece;
+        sys.rhs(tc, y)
+    };
     let hi = 1.0 / h;
     let u1 = lu.solve(&(f0 + f_t * (h * D1)));
-    let f = sys.rhs(t + C2 * h, &(x + u1 * A21));
+    let f = stage(t + C2 * h, &(x + u1 * A21));
     let u2 = lu.solve(&(f + f_t * (h * D2) + u1 * (C21 * hi)));
-    let f = sys.rhs(t + C3 * h, &(x + u1 * A31 + u2 * A32));
+    let f = stage(t + C3 * h, &(x + u1 * A31 + u2 * A32));
     let u3 = lu.solve(&(f + f_t * (h * D3) + (u1 * C31 + u2 * C32) * hi));
-    let f = sys.rhs(t + C4 * h, &(x + u1 * A41 + u2 * A42 + u3 * A43));
+    let f = stage(t + C4 * h, &(x + u1 * A41 + u2 * A42 + u3 * A43));
     let u4 = lu.solve(&(f + f_t * (h * D4) + (u1 * C41 + u2 * C42 + u3 * C43) * hi));
     let x5 = x + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54;
-    let f = sys.rhs(t + h, &x5);
+    let f = stage(t + h, &x5);
     let u5 = lu.solve(&(f + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * hi));
     let x6 = x5 + u5;
-    let f = sys.rhs(t + h, &x6);
+    let f = stage(t + h, &x6);
     let e = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
     let x1 = x6 + e;
+    smooth &= sys.piece(t + h, &x1) == piece;
     let c2 = u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25;
     let c3 = u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35;
-    // At s = 1/2: u = (c0 + c1 + (c2 + c3/2)/2) / 2 and h u' = c1 - c0 + c3/4.
-    let u_mid = (x + x1 + (c2 + c3 * 0.5) * 0.5) * 0.5;
-    let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
-    let defect = f_mid * h - (x1 - x + c3 * 0.25);
-    let filtered = lu.solve(&defect) * (hi / GAMMA);
-    let err = if finite(&x1) && finite(&filtered) {
-        let w = weights(x, &x1, rtol, atol);
-        err_norm(&e, &w).max(err_norm(&filtered, &w) / DEFECT_WEIGHT)
-    } else {
-        f64::NAN
-    };
+    let w = weights(x, &x1, rtol, atol);
+    let mut ok = finite(&x1);
+    let mut err = err_norm(&e, &w);
+    let mut rhs_calls = 5;
+    if !smooth {
+        // At s = 1/2: u = (c0 + c1 + (c2 + c3/2)/2) / 2 and h u' = c1 - c0 + c3/4.
+        let u_mid = (x + x1 + (c2 + c3 * 0.5) * 0.5) * 0.5;
+        let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
+        rhs_calls += 1;
+        let defect = f_mid * h - (x1 - x + c3 * 0.25);
+        let filtered = lu.solve(&defect) * (hi / GAMMA);
+        ok &= finite(&filtered);
+        err = err.max(err_norm(&filtered, &w) / DEFECT_WEIGHT);
+    }
+    if !ok {
+        err = f64::NAN;
+    }
     Trial {
         x1,
         dense: [*x, x1, c2, c3, SVector::zeros()],
         err,
+        rhs_calls,
     }
 }
 
