@@ -61,92 +61,11 @@ const DD33: f64 = 0.164_308_432_089_247_8e2;
 const DD34: f64 = 0.247_672_251_141_838_6e2;
 const DD35: f64 = -0.659_438_912_571_687_2e1;
 
-/// Pivoted LU of a small fixed-size matrix, on the stack, row-major, with the reciprocals of
-/// the pivots (the solves multiply instead of divide: they sit on the step's critical path).
-#[derive(Clone, Copy)]
-pub(super) struct Lu<const N: usize> {
-    lu: [[f64; N]; N],
-    inv_diag: [f64; N],
-    perm: [usize; N],
-}
-
-impl<const N: usize> Lu<N> {
-    /// `None` when a pivot is zero or not finite.
-    pub fn new(m: &SMatrix<f64, N, N>) -> Option<Self> {
-        let mut a = [[0.0; N]; N];
-        for (i, row) in a.iter_mut().enumerate() {
-            for (j, v) in row.iter_mut().enumerate() {
-                *v = m[(i, j)];
-            }
-        }
-        let mut perm = [0usize; N];
-        for (i, p) in perm.iter_mut().enumerate() {
-            *p = i;
-        }
-        let mut inv_diag = [0.0; N];
-        for k in 0..N {
-            let mut p = k;
-            let mut best = a[k][k].abs();
-            for (i, row) in a.iter().enumerate().skip(k + 1) {
-                let v = row[k].abs();
-                if v > best {
-                    best = v;
-                    p = i;
-                }
-            }
-            if best == 0.0 || !best.is_finite() {
-                return None;
-            }
-            if p != k {
-                a.swap(p, k);
-                perm.swap(p, k);
-            }
-            let inv = 1.0 / a[k][k];
-            inv_diag[k] = inv;
-            let pivot_row = a[k];
-            for row in a.iter_mut().skip(k + 1) {
-                let l = row[k] * inv;
-                row[k] = l;
-                if l != 0.0 {
-                    for j in k + 1..N {
-                        row[j] -= l * pivot_row[j];
-                    }
-                }
-            }
-        }
-        Some(Self {
-            lu: a,
-            inv_diag,
-            perm,
-        })
-    }
-
-    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut y = [0.0; N];
-        for i in 0..N {
-            let row = &self.lu[i];
-            let mut s = b[self.perm[i]];
-            for j in 0..i {
-                s -= row[j] * y[j];
-            }
-            y[i] = s;
-        }
-        for i in (0..N).rev() {
-            let row = &self.lu[i];
-            let mut s = y[i];
-            for j in i + 1..N {
-                s -= row[j] * y[j];
-            }
-            y[i] = s * self.inv_diag[i];
-        }
-        SVector::from(y)
-    }
-}
-
-/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it seven times;
-/// for a handful of states a product with the explicit inverse (independent dot products) is
-/// several times faster than two triangular solves (a chain of dependent operations), and as
-/// accurate for these well-conditioned matrices (the diagonal dominates as `h` shrinks).
+/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it up to seven
+/// times; for a handful of states a product with the explicit inverse (independent dot
+/// products) is several times faster than two triangular solves (a chain of dependent
+/// operations), and as accurate for these well-conditioned matrices (the diagonal dominates as
+/// `h` shrinks).
 #[derive(Clone, Copy)]
 pub(super) struct Solver<const N: usize> {
     inv: SMatrix<f64, N, N>,
@@ -159,19 +78,61 @@ impl<const N: usize> Solver<N> {
     }
 }
 
-/// `I/(gamma h) - J`, factored and inverted; `None` if singular or not finite.
+/// `I/(gamma h) - J`, inverted; `None` if singular or not finite.
+///
+/// In-place Gauss-Jordan elimination with partial pivoting (`N^3` multiply-adds), which runs
+/// once per step: about 10% faster per stiff beta run than an LU followed by `N` solves for the
+/// columns of the inverse. Row swaps turn into column swaps of the result, undone at the end.
 pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Solver<N>> {
-    let mut a = -jac;
     let d = 1.0 / (GAMMA * h);
-    for i in 0..N {
-        a[(i, i)] += d;
+    let mut a = [[0.0; N]; N];
+    for (i, row) in a.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = if i == j {
+                d - jac[(i, j)]
+            } else {
+                -jac[(i, j)]
+            };
+        }
     }
-    let lu = Lu::new(&a)?;
-    let mut inv = SMatrix::<f64, N, N>::zeros();
-    for j in 0..N {
-        let col = lu.solve(&SVector::from_fn(|i, _| if i == j { 1.0 } else { 0.0 }));
-        inv.set_column(j, &col);
+    let mut swaps = [0usize; N];
+    for k in 0..N {
+        let mut p = k;
+        let mut best = a[k][k].abs();
+        for (i, row) in a.iter().enumerate().skip(k + 1) {
+            if row[k].abs() > best {
+                best = row[k].abs();
+                p = i;
+            }
+        }
+        if best == 0.0 || !best.is_finite() {
+            return None;
+        }
+        a.swap(p, k);
+        swaps[k] = p;
+        // Whole rows are read and written at once: a scalar store into a row that is then
+        // loaded as a vector stalls store forwarding.
+        let pivot = a[k];
+        let inv = 1.0 / pivot[k];
+        let pr: [f64; N] = std::array::from_fn(|j| if j == k { inv } else { pivot[j] * inv });
+        a[k] = pr;
+        for (i, row) in a.iter_mut().enumerate() {
+            if i != k {
+                let r = *row;
+                let f = r[k];
+                *row = std::array::from_fn(|j| if j == k { -f * inv } else { r[j] - f * pr[j] });
+            }
+        }
     }
+    for k in (0..N).rev() {
+        let p = swaps[k];
+        if p != k {
+            for row in a.iter_mut() {
+                row.swap(k, p);
+            }
+        }
+    }
+    let inv = SMatrix::<f64, N, N>::from_fn(|i, j| a[i][j]);
     if inv.iter().all(|v| v.is_finite()) {
         Some(Solver { inv })
     } else {
@@ -268,4 +229,49 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
 pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
     let s1 = 1.0 - s;
     c[0] * s1 + (c[1] + (c[2] + c[3] * s) * s1) * s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `M * inv(M) = I` for `M = I/(gamma h) - J`, including pivots that must be swapped.
+    fn check<const N: usize>(jac: SMatrix<f64, N, N>, h: f64) {
+        let mut m = -jac;
+        for i in 0..N {
+            m[(i, i)] += 1.0 / (GAMMA * h);
+        }
+        let inv = factor(&jac, h).expect("regular").inv;
+        let err = (m * inv - SMatrix::<f64, N, N>::identity()).abs().max();
+        assert!(err < 1e-12, "{err:e}");
+    }
+
+    #[test]
+    fn inverse_of_the_iteration_matrix() {
+        let h = 0.25;
+        // 1/(gamma h) = 16 on the diagonal: J[0][0] = 16 leaves a zero pivot, J[1][1] = 16 too.
+        #[rustfmt::skip]
+        let j = SMatrix::<f64, 4, 4>::from_row_slice(&[
+            16.0, 3.0, -1.0, 0.5,
+            2.0, 16.0, 4.0, -2.0,
+            -7.0, 1.0, 2.0, 9.0,
+            0.1, -5.0, 3.0, 1.0,
+        ]);
+        check(j, h);
+        let j6 = SMatrix::<f64, 6, 6>::from_fn(|i, k| {
+            ((i * 7 + k * 3) % 11) as f64 - 5.0 + if i == k { 16.0 } else { 0.0 }
+        });
+        check(j6, h);
+        check(SMatrix::<f64, 1, 1>::new(-3.0), 1e-3);
+    }
+
+    #[test]
+    fn singular_or_non_finite_iteration_matrix_is_refused() {
+        // J = I/(gamma h): the iteration matrix is zero.
+        let j = SMatrix::<f64, 2, 2>::identity() * 16.0;
+        assert!(factor(&j, 0.25).is_none());
+        let mut j = SMatrix::<f64, 2, 2>::zeros();
+        j[(0, 1)] = f64::NAN;
+        assert!(factor(&j, 0.25).is_none());
+    }
 }
