@@ -98,16 +98,20 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
         smooth &= sys.piece(tc, &y) == piece;
         sys.rhs(tc, &y)
     };
+    // Each stage adds the newest slope last, scaled by a coefficient times `h`: the sum of the
+    // older ones is ready while the previous right-hand side still runs, so only one multiply
+    // and one add separate two calls on the step's critical path.
     let k2 = stage(t + C2 * h, x + k1 * (h * A21));
-    let k3 = stage(t + C3 * h, x + (k1 * A31 + k2 * A32) * h);
-    let k4 = stage(t + C4 * h, x + (k1 * A41 + k2 * A42 + k3 * A43) * h);
-    let k5 = stage(
-        t + C5 * h,
-        x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h,
-    );
-    let x6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
+    let k3 = stage(t + C3 * h, (x + k1 * (h * A31)) + k2 * (h * A32));
+    let s4 = x + (k1 * A41 + k2 * A42) * h;
+    let k4 = stage(t + C4 * h, s4 + k3 * (h * A43));
+    let s5 = x + (k1 * A51 + k2 * A52 + k3 * A53) * h;
+    let k5 = stage(t + C5 * h, s5 + k4 * (h * A54));
+    let s6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64) * h;
+    let x6 = s6 + k5 * (h * A65);
     let k6 = stage(t + h, x6);
-    let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+    let s7 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75) * h;
+    let x1 = s7 + k6 * (h * A76);
     let k7 = stage(t + h, x1);
     let e = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
     let w = weights(x, &x1, rtol, atol);
