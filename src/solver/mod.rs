@@ -760,9 +760,13 @@ fn finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     v.iter().all(|a| a.is_finite())
 }
 
+/// No NaN and no infinity in `m`, decided by the sum of its entries: one pass of adds instead of
+/// a branch per entry (it runs twice per implicit step, on the Jacobian and on the inverse, and
+/// the branches cost that step some 15%). Entries so large that their sum overflows count as
+/// non-finite; the step they would enter overflows anyway.
 #[inline]
 fn finite_m<const N: usize>(m: &SMatrix<f64, N, N>) -> bool {
-    m.iter().all(|a| a.is_finite())
+    m.sum().is_finite()
 }
 
 /// Inverse error weights `1 / (atol_i + rtol max(|x0_i|, |x1_i|))` (Hairer's `1 / sk`).

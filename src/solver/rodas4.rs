@@ -140,7 +140,7 @@ pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option
         }
     }
     let inv = SMatrix::<f64, N, N>::from_fn(|i, j| a[i][j]);
-    if inv.iter().all(|v| v.is_finite()) {
+    if super::finite_m(&inv) {
         Some(Solver { inv })
     } else {
         None
