@@ -127,21 +127,29 @@ impl LuGre {
     }
 
     /// Everything the right-hand side and the Jacobian need at `(v, z)`, sharing one exponential.
+    ///
+    /// Arranged for a short dependency chain after the exponential (the right-hand side's
+    /// critical path): one division for `1/(sigma_0 g)`, then `z' = v - (|v| sigma_0 z) / (sigma_0 g)`
+    /// and `f_f = sigma_0 z + (sigma_1 + sigma_2) v - sigma_1 (|v| sigma_0 z) / (sigma_0 g)`
+    /// (that is `sigma_1 z'` expanded), whose other terms are ready before the exponential is.
     #[inline]
     pub fn eval(&self, v: f64, z: f64) -> FrictionEval {
         let (r2e, e) = self.r2_stribeck(v);
-        // `sigma_0 g(v)`: `a_z = |v| sigma_0 / (sigma_0 g)` takes one division after the
-        // exponential instead of two chained ones (the right-hand side's critical path).
         let sigma_0_g = self.f_c + (self.f_s - self.f_c) * e;
+        let inv_sigma_0_g = 1.0 / sigma_0_g;
         let g = sigma_0_g / self.sigma_0;
         let s = sgn(v);
-        let a_z = v.abs() * self.sigma_0 / sigma_0_g;
-        let da = s / g * (1.0 + 2.0 * r2e * (self.f_s - self.f_c) / sigma_0_g);
-        let z_dot = v - a_z * z;
+        let abs_v_sigma_0 = v.abs() * self.sigma_0;
+        let a_z = abs_v_sigma_0 * inv_sigma_0_g;
+        let da = s / g * (1.0 + 2.0 * r2e * (self.f_s - self.f_c) * inv_sigma_0_g);
+        let pull = abs_v_sigma_0 * z;
+        let z_dot = v - pull * inv_sigma_0_g;
+        let force = (self.sigma_0 * z + (self.sigma_1 + self.sigma_2) * v)
+            - (self.sigma_1 * pull) * inv_sigma_0_g;
         let dzdot_dv = 1.0 - z * da;
         FrictionEval {
             z_dot,
-            force: self.sigma_0 * z + self.sigma_1 * z_dot + self.sigma_2 * v,
+            force,
             dzdot_dv,
             dzdot_dz: -a_z,
             dforce_dv: self.sigma_1 * dzdot_dv + self.sigma_2,

@@ -236,14 +236,12 @@ impl OdeSystem<4> for Alpha {
         let (q_t, v_t, z, e_int) = (x[0], x[1], x[2], x[3]);
         let re = self.reference(t);
         let f_ext = self.input.at(t).f_ext;
+        // The reciprocal mass and `u + F_ext` do not depend on the friction: only a subtraction
+        // and a multiplication follow the friction force on the critical path.
+        let inv_m = 1.0 / self.params.m_alpha();
         let fr = self.lugre().eval(v_t, z);
         let u = self.control_force(q_t, v_t, e_int, &re);
-        SVector::<f64, 4>::new(
-            v_t,
-            (-fr.force + u + f_ext) / self.params.m_alpha(),
-            fr.z_dot,
-            q_t - re.r,
-        )
+        SVector::<f64, 4>::new(v_t, ((u + f_ext) - fr.force) * inv_m, fr.z_dot, q_t - re.r)
     }
 
     fn jacobian(&self, _t: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 4, 4> {

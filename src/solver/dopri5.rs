@@ -14,7 +14,7 @@
 
 use nalgebra::SVector;
 
-use super::{err_norm, finite, weights, wms};
+use super::{finite, weights, wms};
 use crate::ode::OdeSystem;
 
 const C2: f64 = 1.0 / 5.0;
@@ -69,9 +69,10 @@ pub(super) struct Trial<const N: usize> {
     pub k7: SVector<f64, N>,
     /// Dense output coefficients, see [`eval`].
     pub dense: [SVector<f64, N>; 5],
-    /// Weighted RMS error estimate, the larger of the pair's and the weighted defect; accept
-    /// when `<= 1`. Not finite if a stage was not.
-    pub err: f64,
+    /// Square of the weighted RMS error estimate (the larger of the pair's and the weighted
+    /// defect); accept when `<= 1`. Not finite if a stage was not. Squared: the step size
+    /// controller takes its logarithm, and a square root would only lengthen the critical path.
+    pub err_sq: f64,
     /// Right-hand side calls made: 6, or 7 with the mid-step defect.
     pub rhs_calls: u64,
     /// Whether `h |lambda| > h_lambda_max` for the estimate `|lambda| = ||k7 - k6|| / ||x1 - x6||`
@@ -123,7 +124,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let dense = [*x, c1, c2, c3, c4];
     let mut rhs_calls = 6;
     let mut ok = finite(&x1) && finite(&k7);
-    let mut err = err_norm(&e, &w);
+    let mut err_sq = wms(&e, &w);
     if !smooth {
         // At s = 1/2: u = c0 + (c1 + p/2)/2 with p = c2 + (c3 + c4/2)/2, and h u' = c1 + c3/4.
         let p = c2 + (c3 + c4 * 0.5) * 0.5;
@@ -132,10 +133,10 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
         rhs_calls += 1;
         let defect = f_mid * h - (c1 + c3 * 0.25);
         ok &= finite(&f_mid);
-        err = err.max(err_norm(&defect, &w) / DEFECT_WEIGHT);
+        err_sq = err_sq.max(wms(&defect, &w) / (DEFECT_WEIGHT * DEFECT_WEIGHT));
     }
     if !ok {
-        err = f64::NAN;
+        err_sq = f64::NAN;
     }
     // Compared squared, without a division or a root: this runs after every step of `auto`.
     let stiff =
@@ -144,7 +145,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
         x1,
         k7,
         dense,
-        err,
+        err_sq,
         rhs_calls,
         stiff,
     }

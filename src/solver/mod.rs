@@ -206,7 +206,7 @@ impl<const N: usize> Default for JacCache<N> {
 const SAFE: f64 = 0.9;
 const PI_BETA: f64 = 0.04;
 const PI_EXPO: f64 = 0.2 - PI_BETA * 0.75;
-/// Largest growth (1/FAC_MIN) and shrink (1/FAC_MAX) of DOPRI5's step per step.
+/// DOPRI5 keeps `FAC_MIN <= h_new / h <= FAC_MAX` (Hairer's FAC1, FAC2).
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
 // RODAS: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
@@ -562,19 +562,22 @@ impl<const N: usize> Integrator<N> {
         let stiffness = auto.then_some(STIFF_H_LAMBDA);
         let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, stiffness);
         self.stats.rhs_evals += tr.rhs_calls;
-        let err = tr.err;
-        if !err.is_finite() {
+        let err_sq = tr.err_sq;
+        if !err_sq.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let ln_err = err.ln();
-        if err <= 1.0 {
-            let fac = ((PI_EXPO * ln_err - PI_BETA * self.err_old.ln()).exp() / SAFE)
-                .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-            let mut h_new = h / fac;
+        // The controller sits on the critical path from one step to the next: it takes the
+        // logarithm of the squared error (no square root) and multiplies by the growth factor
+        // `1/fac` (no division).
+        let ln_err = 0.5 * err_sq.ln();
+        if err_sq <= 1.0 {
+            let growth = (SAFE * (PI_BETA * self.err_old.ln() - PI_EXPO * ln_err).exp())
+                .clamp(FAC_MIN, FAC_MAX);
+            let mut h_new = h * growth;
             if self.rejected_last {
                 h_new = h_new.min(h);
             }
-            self.err_old = err.max(1e-4);
+            self.err_old = err_sq.sqrt().max(1e-4);
             self.rejected_last = false;
             self.dense = Some(Dense {
                 kind: Active::Explicit,
@@ -603,7 +606,7 @@ impl<const N: usize> Integrator<N> {
             }
             Ok(true)
         } else {
-            self.h = h / (1.0 / FAC_MIN).min((PI_EXPO * ln_err).exp() / SAFE);
+            self.h = h * FAC_MIN.max(SAFE * (-PI_EXPO * ln_err).exp());
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             Ok(false)
