@@ -216,6 +216,8 @@ const R_FAC_MAX: f64 = 5.0;
 // Stiffness rule of [`Method::Auto`], see [`Integrator`].
 const STIFF_H_LAMBDA: f64 = 3.25;
 const STIFF_HITS: u32 = 15;
+/// While no step was found stiff, only every `STIFF_SAMPLE`-th DOPRI5 step is tested.
+const STIFF_SAMPLE: u64 = 8;
 const NONSTIFF_RESET: u32 = 6;
 const EXPLICIT_H_RHO: f64 = 2.0;
 const EXPLICIT_HITS: u32 = 10;
@@ -244,9 +246,10 @@ const H_LIMIT: f64 = 1e100;
 /// [`Integrator::invalidate`] the next call starts from the user's point and cuts its last step
 /// to land on `t_end` exactly, since the system is likely to change there again.
 ///
-/// [`Method::Auto`] rule: it starts with DOPRI5. After every accepted DOPRI5 step it estimates
-/// `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from the two last stages (both at `t + h`;
-/// Hairer's DOPRI5 test, weighted norms). When that exceeds 3.25 (the stability boundary is
+/// [`Method::Auto`] rule: it starts with DOPRI5. On every 8th DOPRI5 step, and on every step
+/// once one was found stiff, it estimates `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from
+/// the two last stages (both at `t + h`; Hairer's DOPRI5 test, weighted norms, sampled as his
+/// code does with NSTIFF). When that exceeds 3.25 (the stability boundary is
 /// about 3.3, so the step is limited by stability, not accuracy) on 15 accepted steps without 6
 /// consecutive steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
@@ -558,8 +561,9 @@ impl<const N: usize> Integrator<N> {
         } = *step;
         let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
         let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-        let auto = self.settings.method == Method::Auto;
-        let stiffness = auto.then_some(STIFF_H_LAMBDA);
+        let test = self.settings.method == Method::Auto
+            && (self.stiff_hits > 0 || self.stats.steps.is_multiple_of(STIFF_SAMPLE));
+        let stiffness = test.then_some(STIFF_H_LAMBDA);
         let tr = dopri5::trial(sys, self.tn, &self.xn, &self.fxn, h, rtol, &atol, stiffness);
         self.stats.rhs_evals += tr.rhs_calls;
         let err_sq = tr.err_sq;
@@ -590,7 +594,7 @@ impl<const N: usize> Integrator<N> {
             self.fxn = tr.k7;
             self.stats.steps += 1;
             self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
-            if self.settings.method == Method::Auto {
+            if test {
                 if tr.stiff {
                     self.nonstiff_hits = 0;
                     self.stiff_hits += 1;
