@@ -13,6 +13,14 @@ pub trait OdeSystem<const N: usize> {
     /// Jacobian `df/dx` at `(t, x)`. Must not allocate.
     fn jacobian(&self, t: f64, x: &SVector<f64, N>) -> SMatrix<f64, N, N>;
 
+    /// `df/dt` at `(t, x)`, which the Rosenbrock method needs for a non-autonomous `f`, if it
+    /// is known in closed form. `None` (the default) makes the integrator take a forward
+    /// difference, one more right-hand side call per implicit step.
+    #[inline]
+    fn time_derivative(&self, _t: f64, _x: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        None
+    }
+
     /// Which smooth piece of `f` the point `(t, x)` lies in: `f` must be smooth while the value
     /// stays the same and may have a kink where it changes (LuGre's `|v|` at `v = 0`). The
     /// integrators test a step whose stages see more than one piece more strictly, since their

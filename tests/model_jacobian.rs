@@ -209,3 +209,54 @@ fn jacobians_match_finite_differences_over_parameter_sets() {
         }
     }
 }
+
+/// `df/dt` at fixed state by a central difference: `f` is affine in `t` over an interval (ramp,
+/// inputs with constant slopes), so the stencil is exact up to rounding.
+fn fd_time<const N: usize, S: OdeSystem<N>>(s: &S, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
+    let h = 1e-3;
+    (s.rhs(t + h, x) - s.rhs(t - h, x)) / (2.0 * h)
+}
+
+fn assert_close_v<const N: usize>(a: &SVector<f64, N>, f: &SVector<f64, N>, what: &str) {
+    let big = a.abs().max().max(f.abs().max());
+    assert!(big > 0.0, "{what}: both zero");
+    let err = (a - f).abs().max();
+    assert!(err <= 1e-7 * big, "{what}: analytic {a:?} vs FD {f:?}");
+}
+
+#[test]
+fn time_derivatives_match_finite_differences() {
+    let mut rng = Rng(0x7171_0000_2222_3333);
+    for i in 0..48 {
+        let mut opts = options(i % 2 == 0, i % 3 != 0);
+        opts.use_feedforward = i % 4 < 2;
+        // Inputs with slopes (first-order interpolation), here from t0 = 0.3.
+        let input = InputSignal {
+            t0: 0.3,
+            value: Inputs {
+                r: 1e-3,
+                r_dot: 0.01,
+                r_ddot: 0.2,
+                f_ext: 0.5,
+            },
+            slope: Inputs {
+                r: rng.uniform(-0.05, 0.05),
+                r_dot: rng.uniform(-1.0, 1.0),
+                r_ddot: rng.uniform(-10.0, 10.0),
+                f_ext: rng.uniform(-20.0, 20.0),
+            },
+        };
+        let t = rng.uniform(0.3, 0.8);
+        let mut a = Alpha::new(Params::default(), opts);
+        a.input = input;
+        let xa = SVector::<f64, 4>::new(1e-4, 0.012, 2e-6, 1e-6);
+        let da = a.time_derivative(t, &xa).expect("alpha knows df/dt");
+        assert_close_v(&da, &fd_time(&a, t, &xa), &format!("alpha case {i}"));
+
+        let mut b = Beta::new(Params::default(), opts);
+        b.input = input;
+        let xb = SVector::<f64, 6>::from([1e-4, 2e-4, 0.011, 0.009, 2e-6, 1e-6]);
+        let db = b.time_derivative(t, &xb).expect("beta knows df/dt");
+        assert_close_v(&db, &fd_time(&b, t, &xb), &format!("beta case {i}"));
+    }
+}

@@ -220,6 +220,31 @@ impl<const N: usize> Stage<N> {
         [self.params.k_p, self.params.k_d, ff]
     }
 
+    /// `d u / d t` and `d F_ext / d t` at fixed state: `f` depends on time only through the
+    /// reference (the ramp's `v_r`, or the slopes of the external `r`, `r'`, `r''`) and the
+    /// slope of `F_ext`, all constant over an interval. Also returns `d r / d t`.
+    fn time_rates(&self) -> (f64, f64, f64) {
+        let (dr, drd, drdd) = match self.options.reference_source {
+            ReferenceSource::InternalRamp => (self.params.v_r, 0.0, 0.0),
+            ReferenceSource::External => (
+                self.input.slope.r,
+                self.input.slope.r_dot,
+                self.input.slope.r_ddot,
+            ),
+        };
+        let du = if self.options.use_internal_controller {
+            let ff = if self.options.use_feedforward {
+                self.params.m_alpha() * drdd
+            } else {
+                0.0
+            };
+            self.params.k_p * dr + self.params.k_d * drd + ff
+        } else {
+            0.0
+        };
+        (du, self.input.slope.f_ext, dr)
+    }
+
     fn external_reference(&self) -> bool {
         self.options.reference_source == ReferenceSource::External
     }
@@ -256,6 +281,17 @@ impl OdeSystem<4> for Alpha {
             1.0,        0.0,                          0.0,               0.0,
         );
         j
+    }
+
+    /// Eq. (originalSS) for alpha depends on `t` through `u`, `F_ext` and `e_int' = q_t - r`.
+    fn time_derivative(&self, _t: f64, _x: &SVector<f64, 4>) -> Option<SVector<f64, 4>> {
+        let (du, df_ext, dr) = self.time_rates();
+        Some(SVector::<f64, 4>::new(
+            0.0,
+            (du + df_ext) / self.params.m_alpha(),
+            0.0,
+            -dr,
+        ))
     }
 
     /// The sign of the sliding velocity `v_t`: `|v|` in `a_z` has its kink at `v = 0`.
@@ -309,6 +345,20 @@ impl OdeSystem<6> for Beta {
             1.0,               0.0,     0.0,               0.0,                       0.0,               0.0,
         ]);
         j
+    }
+
+    /// Eq. (originalSS) for beta depends on `t` through `u`, `F_ext` (on the table) and
+    /// `e_int' = q_t - r`.
+    fn time_derivative(&self, _t: f64, _x: &SVector<f64, 6>) -> Option<SVector<f64, 6>> {
+        let (du, df_ext, dr) = self.time_rates();
+        Some(SVector::<f64, 6>::from([
+            0.0,
+            0.0,
+            (du + df_ext) / self.params.m_t,
+            0.0,
+            0.0,
+            -dr,
+        ]))
     }
 
     /// The sign of the bearing velocity `v_b`, the LuGre sliding velocity of System beta.

@@ -632,11 +632,15 @@ impl<const N: usize> Integrator<N> {
         if !self.jac.valid {
             self.jac.jac = sys.jacobian(self.tn, &self.xn);
             self.stats.jacobian_evals += 1;
-            let t1 = self.tn + f64::EPSILON.sqrt() * self.tn.abs().max(h);
-            let dt = t1 - self.tn;
-            let f = sys.rhs(t1, &self.xn);
-            self.stats.rhs_evals += 1;
-            self.jac.f_t = (f - self.fxn) / dt;
+            self.jac.f_t = match sys.time_derivative(self.tn, &self.xn) {
+                Some(f_t) => f_t,
+                None => {
+                    let t1 = self.tn + f64::EPSILON.sqrt() * self.tn.abs().max(h);
+                    let f = sys.rhs(t1, &self.xn);
+                    self.stats.rhs_evals += 1;
+                    (f - self.fxn) / (t1 - self.tn)
+                }
+            };
             self.jac.valid = true;
             if !(finite_m(&self.jac.jac) && finite(&self.jac.f_t)) {
                 self.jac.valid = false;
