@@ -23,6 +23,7 @@ import common
 import stage_equations as eq
 
 NS = 1e-9
+INTERLEAVED = "Rust API auto (interleaved with b)"
 
 
 def load_records():
@@ -206,7 +207,9 @@ def main():
       "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
-      "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance.")
+      "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance. "
+      f"Its runs alternate with runs of a (auto) on the same grid, listed as '{INTERLEAVED}'; the target "
+      "'b within 1.2x of a' compares those two, which a drift of the machine's speed slows alike.")
     w("- c: `fmpy.simulate_fmu` in Co-Simulation (FMU extracted once; output_interval = communication step).")
     w("- d: `fmpy.simulate_fmu` in Model Exchange with FMPy's CVode (BDF, dense finite-difference Jacobian), "
       "output every 1 ms; rhs evaluations counted as fmi2GetDerivatives calls in an extra untimed run.")
@@ -352,7 +355,10 @@ def main():
     res = []
     for name in scen:
         for h in (h_ref, h_ref / 10):
-            a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h)
+            # The Rust API runs that alternated with b's in the same process (a drifting machine
+            # speed slows both alike); the separate a runs if those are missing.
+            a = (pick(group="a", runner=INTERLEAVED, sc=name, rtol=rt, h=h)
+                 or pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h))
             b = pick(group="b", sc=name, rtol=rt, h=h)
             if not a or not b or not timed(a[0]) or not timed(b[0]):
                 continue
@@ -362,7 +368,8 @@ def main():
             over = (b["median_s"] - a["median_s"]) / n
             res.append((b["median_s"] <= bound, f"{name}, {h*1e3:g} ms: b {fmt_t(b['median_s'])} vs a {fmt_t(a['median_s'])} on "
                         f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
-    verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid)", res)
+    verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid, "
+            "runs alternating)", res)
 
     w("## Summary")
     w("")

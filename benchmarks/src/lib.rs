@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use motion_stage::model::params::{Options, Params};
-use motion_stage::model::stage::Stage;
+use motion_stage::model::stage::{Stage, StageModel};
+use motion_stage::solver::{Integrator, Settings, Stats};
 use serde::{Deserialize, Serialize};
 
 /// One scenario: a system, parameter overrides (FMU names) and a stop time.
@@ -103,6 +104,56 @@ pub fn time_runs<R>(min_reps: usize, mut f: impl FnMut() -> R) -> (Vec<f64>, R) 
         times.push(t0.elapsed().as_secs_f64());
     }
     (times, last)
+}
+
+/// Times `fa` and `fb` alternately, after one warm-up call of each: at least `min_reps` pairs
+/// and, for fast cases, more until 0.6 s have been spent (at most 1000 pairs). A machine whose
+/// speed drifts during the run (a shared host) then slows both alike, so their ratio holds.
+pub fn time_pairs(
+    min_reps: usize,
+    mut fa: impl FnMut(),
+    mut fb: impl FnMut(),
+) -> (Vec<f64>, Vec<f64>) {
+    fa();
+    fb();
+    let (mut ta, mut tb) = (Vec::new(), Vec::new());
+    let start = Instant::now();
+    while ta.len() < min_reps || (start.elapsed().as_secs_f64() < 0.6 && ta.len() < 1000) {
+        let t0 = Instant::now();
+        fa();
+        ta.push(t0.elapsed().as_secs_f64());
+        let t0 = Instant::now();
+        fb();
+        tb.push(t0.elapsed().as_secs_f64());
+    }
+    (ta, tb)
+}
+
+/// Our integrator from rest to `t_end` with one `integrate_to` call per point of an `n`-interval
+/// grid, the states of every point (the start included) into `out`.
+pub fn run_grid<const N: usize>(
+    stage: &Stage<N>,
+    settings: Settings<N>,
+    t_end: f64,
+    n: usize,
+    out: &mut Vec<f64>,
+) -> Result<Stats, String>
+where
+    Stage<N>: StageModel<N>,
+{
+    let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
+    out.clear();
+    out.extend_from_slice(integ.state().as_slice());
+    for k in 1..=n {
+        let t = if k == n {
+            t_end
+        } else {
+            k as f64 * (t_end / n as f64)
+        };
+        integ.integrate_to(stage, t).map_err(|e| e.to_string())?;
+        out.extend_from_slice(integ.state().as_slice());
+    }
+    Ok(integ.stats())
 }
 
 pub fn median(xs: &[f64]) -> f64 {

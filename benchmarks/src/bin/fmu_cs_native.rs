@@ -4,7 +4,9 @@
 //! `target/bench/fmu/<id>`, made by `scripts/bench.sh` from `target/fmu/<id>.fmu`) with
 //! `dlopen`, reads GUID and value references from its `modelDescription.xml`, and per run:
 //! instantiate, set parameters and `rel_tol`, initialize, then at each communication point
-//! `fmi2DoStep` + one `fmi2GetReal` of all states, then free.
+//! `fmi2DoStep` + one `fmi2GetReal` of all states, then free. Its runs alternate with runs of
+//! (a) on the same grid (the Rust API, `auto`), recorded as "Rust API auto (interleaved with b)":
+//! the target "b within 1.2 a" compares the two, which a drifting machine speed slows alike.
 //!
 //! `--profile SCENARIO H` runs one such loop a few times without timing (for callgrind).
 
@@ -12,8 +14,10 @@ use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 
-use benchmarks::{fmt_g, load_config, median, min_reps, out_dir, save_traj, slug, time_runs};
-use benchmarks::{write_results, Record, Scenario};
+use benchmarks::{fmt_g, load_config, median, min_reps, out_dir, run_grid, save_traj, slug};
+use benchmarks::{time_pairs, write_results, Record, Scenario};
+use motion_stage::model::stage::{Stage, StageModel};
+use motion_stage::solver::{Method, Settings};
 
 type Component = *mut c_void;
 type Status = c_int;
@@ -240,6 +244,34 @@ impl Fmu {
     }
 }
 
+/// The runner name of the Rust API runs that alternate with the FMU's.
+const INTERLEAVED: &str = "Rust API auto (interleaved with b)";
+
+/// The FMU loop and the Rust API loop (`auto`) on the same grid, timed alternately; the times
+/// of (b, a), the trajectories into `buf` and `buf_a`.
+fn paired<const N: usize>(
+    sc: &Scenario,
+    fmu: &Fmu,
+    vrs: &[u32],
+    rtol: f64,
+    n: usize,
+    buf: &mut Vec<f64>,
+    buf_a: &mut Vec<f64>,
+) -> (Vec<f64>, Vec<f64>)
+where
+    Stage<N>: StageModel<N>,
+{
+    let stage: Stage<N> = sc.stage();
+    let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
+    time_pairs(
+        min_reps(),
+        || fmu.run(sc, rtol, n, vrs, buf),
+        || {
+            run_grid(&stage, settings, sc.t_end, n, buf_a).expect("the Rust API run succeeds");
+        },
+    )
+}
+
 fn fmu_dir(id: &str) -> PathBuf {
     std::env::var_os("BENCH_FMU_DIR")
         .map(PathBuf::from)
@@ -302,33 +334,44 @@ fn main() {
             for h in [cfg.output_step, cfg.output_step / 10.0] {
                 let n = sc.n_intervals(h);
                 let mut buf = Vec::with_capacity((n + 1) * vrs.len());
-                let (times, ()) = time_runs(min_reps(), || fmu.run(sc, rtol, n, &vrs, &mut buf));
-                let id = slug(&["b", &sc.name, &fmt_g(rtol), &fmt_g(h)]);
-                let rec = Record {
-                    group: "b".into(),
-                    runner: "FMU CS native C loop".into(),
-                    scenario: sc.name.clone(),
-                    rtol,
-                    h_out: h,
-                    median_s: median(&times),
-                    times,
-                    traj: Some(save_traj(&id, &buf)),
-                    n_out: n + 1,
-                    n_states: vrs.len(),
-                    steps: None,
-                    rhs_evals: None,
-                    jac_evals: None,
-                    note: "dlopen of the shipped .so; fmi2DoStep + fmi2GetReal(states) per point"
-                        .into(),
+                let mut buf_a = Vec::with_capacity((n + 1) * vrs.len());
+                let (times, times_a) = match sc.system.as_str() {
+                    "alpha" => paired::<4>(sc, fmu, &vrs, rtol, n, &mut buf, &mut buf_a),
+                    _ => paired::<6>(sc, fmu, &vrs, rtol, n, &mut buf, &mut buf_a),
                 };
+                let record =
+                    |runner: &str, group: &str, times: Vec<f64>, id: &str, data: &[f64]| Record {
+                        group: group.into(),
+                        runner: runner.into(),
+                        scenario: sc.name.clone(),
+                        rtol,
+                        h_out: h,
+                        median_s: median(&times),
+                        times,
+                        traj: Some(save_traj(id, data)),
+                        n_out: n + 1,
+                        n_states: vrs.len(),
+                        steps: None,
+                        rhs_evals: None,
+                        jac_evals: None,
+                        note: "dlopen of the shipped .so; fmi2DoStep + fmi2GetReal(states) per \
+                               point; runs alternate with the Rust API's"
+                            .into(),
+                    };
+                let id = slug(&["b", &sc.name, &fmt_g(rtol), &fmt_g(h)]);
+                let rec = record("FMU CS native C loop", "b", times, &id, &buf);
+                let id_a = slug(&["ab", &sc.name, &fmt_g(rtol), &fmt_g(h)]);
+                let rec_a = record(INTERLEAVED, "a", times_a, &id_a, &buf_a);
                 eprintln!(
-                    "  b {:18} rtol {:e} h {:e}: {:9.3} ms",
+                    "  b {:18} rtol {:e} h {:e}: {:9.3} ms (Rust API alternating: {:9.3} ms)",
                     sc.name,
                     rtol,
                     h,
-                    rec.median_s * 1e3
+                    rec.median_s * 1e3,
+                    rec_a.median_s * 1e3
                 );
                 records.push(rec);
+                records.push(rec_a);
             }
         }
     }

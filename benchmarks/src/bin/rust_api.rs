@@ -4,34 +4,9 @@
 //! output point of the 1 ms and 0.1 ms grids, copying the state out each time.
 
 use benchmarks::{fmt_g, load_config, min_reps, save_traj, slug, time_runs, write_results, Record};
-use benchmarks::{median, Scenario};
+use benchmarks::{median, run_grid, Scenario};
 use motion_stage::model::stage::{Stage, StageModel};
 use motion_stage::solver::{Integrator, Method, Settings, Stats};
-
-fn run_grid<const N: usize>(
-    stage: &Stage<N>,
-    settings: Settings<N>,
-    t_end: f64,
-    n: usize,
-    out: &mut Vec<f64>,
-) -> Result<Stats, String>
-where
-    Stage<N>: StageModel<N>,
-{
-    let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
-    out.clear();
-    out.extend_from_slice(integ.state().as_slice());
-    for k in 1..=n {
-        let t = if k == n {
-            t_end
-        } else {
-            k as f64 * (t_end / n as f64)
-        };
-        integ.integrate_to(stage, t).map_err(|e| e.to_string())?;
-        out.extend_from_slice(integ.state().as_slice());
-    }
-    Ok(integ.stats())
-}
 
 type EndResult<const N: usize> = Result<(Stats, [f64; N]), String>;
 
