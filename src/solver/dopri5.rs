@@ -138,7 +138,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     if !ok {
         err_sq = f64::NAN;
     }
-    // Compared squared, without a division or a root: this runs after every step of `auto`.
+    // Compared squared, without a division or a root.
     let stiff =
         h_lambda_max.is_some_and(|m| (h * h) * wms(&(k7 - k6), &w) > (m * m) * wms(&(x1 - x6), &w));
     Trial {

@@ -249,9 +249,9 @@ const H_LIMIT: f64 = 1e100;
 /// [`Method::Auto`] rule: it starts with DOPRI5. On every 8th DOPRI5 step, and on every step
 /// once one was found stiff, it estimates `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from
 /// the two last stages (both at `t + h`; Hairer's DOPRI5 test, weighted norms, sampled as his
-/// code does with NSTIFF). When that exceeds 3.25 (the stability boundary is
-/// about 3.3, so the step is limited by stability, not accuracy) on 15 accepted steps without 6
-/// consecutive steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
+/// code does with NSTIFF). When that exceeds 3.25 (the stability boundary is about 3.3, so the
+/// step is limited by stability, not accuracy) on 15 tested steps without 6 consecutive tested
+/// steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
 /// when the step RODAS4 proposes satisfies `h rho < 2` on 10 consecutive accepted steps (an
 /// explicit step of that size would be stable), it switches back to DOPRI5.
