@@ -151,6 +151,14 @@ where
         let mut outputs = None;
         let mut derivs = None;
         for (k, &vr) in vrs.iter().enumerate() {
+            // The states straight from the state vector (a non-finite one takes the general
+            // path below, which refuses it with the message).
+            if let Some(i) = variables::state_index(self.system(), vr) {
+                if self.x[i].is_finite() {
+                    out[k] = self.x[i];
+                    continue;
+                }
+            }
             let v = self.lookup(vr)?;
             if v.kind != Kind::Real {
                 return Err(Self::kind_error(v, "Real"));

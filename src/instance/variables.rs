@@ -177,8 +177,8 @@ pub struct Variable {
 }
 
 impl Variable {
-    pub fn in_system(&self, system: System) -> bool {
-        !self.beta_only || system == System::Beta
+    pub const fn in_system(&self, system: System) -> bool {
+        !self.beta_only || matches!(system, System::Beta)
     }
 
     /// Whether the XML gives a start value (FMI 2.0: exact/approx variables and inputs).
@@ -713,6 +713,42 @@ static LOOKUP: [u8; LOOKUP_LEN] = {
     t
 };
 
+/// `vr -> index in the state vector` for alpha (`[0]`) and beta (`[1]`), 255 where `vr` is not a
+/// state of that system, built at compile time: `fmi2GetReal` of the states, which importers
+/// call after every step, reads them without the general lookup.
+static STATE_INDEX: [[u8; LOOKUP_LEN]; 2] = {
+    let mut t = [[u8::MAX; LOOKUP_LEN]; 2];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        let v = &VARIABLES[i];
+        if let Slot::State(s) = v.slot {
+            let mut k = 0;
+            while k < 2 {
+                let system = if k == 0 { System::Alpha } else { System::Beta };
+                if let (true, Some(j)) = (v.in_system(system), s.index(system)) {
+                    t[k][v.vr as usize] = j as u8;
+                }
+                k += 1;
+            }
+        }
+        i += 1;
+    }
+    t
+};
+
+/// Index in the state vector of `system` of the state with value reference `vr`, if it is one.
+#[inline]
+pub fn state_index(system: System, vr: u32) -> Option<usize> {
+    let k = match system {
+        System::Alpha => 0,
+        System::Beta => 1,
+    };
+    match STATE_INDEX[k].get(vr as usize) {
+        Some(&j) if j != u8::MAX => Some(j as usize),
+        _ => None,
+    }
+}
+
 /// The variable with value reference `vr` in `system`.
 #[inline]
 pub fn find(system: System, vr: u32) -> Option<&'static Variable> {
@@ -746,6 +782,27 @@ pub const LOG_CATEGORIES: [(&str, &str); 4] = [
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The compile-time state table agrees with the general lookup for every value reference.
+    #[test]
+    fn state_index_agrees_with_the_variable_table() {
+        for system in [System::Alpha, System::Beta] {
+            let mut states = 0;
+            for vr in 0..(LOOKUP_LEN as u32 + 3) {
+                let general = find(system, vr).and_then(|v| match v.slot {
+                    Slot::State(s) => s.index(system),
+                    _ => None,
+                });
+                assert_eq!(state_index(system, vr), general, "{system:?} vr {vr}");
+                states += usize::from(general.is_some());
+            }
+            let n = match system {
+                System::Alpha => 4,
+                System::Beta => 6,
+            };
+            assert_eq!(states, n, "{system:?}");
+        }
+    }
     use crate::model::{Alpha, Beta, StageModel};
 
     #[test]
