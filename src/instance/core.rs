@@ -153,9 +153,10 @@ where
         for (k, &vr) in vrs.iter().enumerate() {
             // The states straight from the state vector (a non-finite one takes the general
             // path below, which refuses it with the message).
-            if let Some(i) = variables::state_index(self.system(), vr) {
-                if self.x[i].is_finite() {
-                    out[k] = self.x[i];
+            if let Some(&x) = variables::state_index(self.system(), vr).and_then(|i| self.x.get(i))
+            {
+                if x.is_finite() {
+                    out[k] = x;
                     continue;
                 }
             }

@@ -206,10 +206,10 @@ impl<const N: usize> Stage<N> {
         }
     }
 
-    /// `d u / d [r, r_dot, r_ddot]` in external-reference mode (zero for the internal ramp).
-    fn control_input_slopes(&self) -> [f64; 3] {
-        let external = self.options.reference_source == ReferenceSource::External;
-        if !external || !self.options.use_internal_controller {
+    /// `d u / d [r, r_dot, r_ddot]` of Eq. (linearPIDStructure) with Eq. (fullController):
+    /// `[k_p, k_d, m_alpha]` (no last term without feedforward), zero without the controller.
+    fn reference_gains(&self) -> [f64; 3] {
+        if !self.options.use_internal_controller {
             return [0.0; 3];
         }
         let ff = if self.options.use_feedforward {
@@ -220,29 +220,31 @@ impl<const N: usize> Stage<N> {
         [self.params.k_p, self.params.k_d, ff]
     }
 
+    /// `d u / d [r, r_dot, r_ddot]` with respect to the inputs: the reference gains in
+    /// external-reference mode, zero for the internal ramp (which ignores the inputs).
+    fn control_input_slopes(&self) -> [f64; 3] {
+        if self.external_reference() {
+            self.reference_gains()
+        } else {
+            [0.0; 3]
+        }
+    }
+
     /// `d u / d t` and `d F_ext / d t` at fixed state: `f` depends on time only through the
     /// reference (the ramp's `v_r`, or the slopes of the external `r`, `r'`, `r''`) and the
     /// slope of `F_ext`, all constant over an interval. Also returns `d r / d t`.
     fn time_rates(&self) -> (f64, f64, f64) {
-        let (dr, drd, drdd) = match self.options.reference_source {
-            ReferenceSource::InternalRamp => (self.params.v_r, 0.0, 0.0),
-            ReferenceSource::External => (
+        let rates = match self.options.reference_source {
+            ReferenceSource::InternalRamp => [self.params.v_r, 0.0, 0.0],
+            ReferenceSource::External => [
                 self.input.slope.r,
                 self.input.slope.r_dot,
                 self.input.slope.r_ddot,
-            ),
+            ],
         };
-        let du = if self.options.use_internal_controller {
-            let ff = if self.options.use_feedforward {
-                self.params.m_alpha() * drdd
-            } else {
-                0.0
-            };
-            self.params.k_p * dr + self.params.k_d * drd + ff
-        } else {
-            0.0
-        };
-        (du, self.input.slope.f_ext, dr)
+        let g = self.reference_gains();
+        let du = g[0] * rates[0] + g[1] * rates[1] + g[2] * rates[2];
+        (du, self.input.slope.f_ext, rates[0])
     }
 
     fn external_reference(&self) -> bool {
