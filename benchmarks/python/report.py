@@ -215,7 +215,9 @@ def main():
       "output every 1 ms; rhs evaluations counted as fmi2GetDerivatives calls in an extra untimed run.")
     w("- e: SciPy `solve_ivp` on a NumPy implementation written from the paper "
       "(`benchmarks/python/stage_equations.py`); Radau and LSODA get its analytic Jacobian; timed with "
-      "`t_eval` on the 1 ms grid and, when quick, without t_eval (t_end only).")
+      "`t_eval` on the 1 ms grid and without t_eval (t_end only). RK45 and Radau run at rtol 1e-6; LSODA, the "
+      "fastest SciPy method on every scenario, on a ladder of rtol 1e-6 to 1e-10, so that the comparison at "
+      "equal or smaller error has a run close to ours.")
     w("- f: diffsol (nalgebra dense LU) with the model's rhs and analytic Jacobian through `OdeBuilder::rhs_implicit` "
       "(the Jacobian-vector product J(x) v); BDF, ESDIRK34, TR-BDF2, Tsit45; `solve_dense` on the 1 ms grid or "
       "stepping to t_end.")

@@ -1,8 +1,8 @@
 """(e) SciPy solve_ivp (RK45, LSODA, Radau) on the NumPy equations of stage_equations.py.
 
-Each configuration is timed with t_eval on the 1 ms grid (its trajectory gives the error) and,
-when that run is quick (below BENCH_SLOW_S), also without t_eval (the time for target a; the
-steps are the same, solve_ivp only interpolates for t_eval). atol = rtol * nominal, as ours.
+Each configuration is timed with t_eval on the 1 ms grid (its trajectory gives the error) and
+then without t_eval (the time for target a; the steps are the same, solve_ivp only interpolates
+for t_eval); a run slower than BENCH_SLOW_S is timed once. atol = rtol * nominal, as ours.
 Radau and LSODA get the analytic Jacobian. Where a scenario is marked `crosscheck`, SciPy's
 Radau at rtol 1e-12 is computed once (cached under target/bench/crosscheck) to check the
 reference independently.
@@ -103,7 +103,9 @@ def main():
         for method in METHODS:
             if method not in only:
                 continue
-            rtols = cfg["rtols"] if common.full() else cfg["scipy_rtols"][method]
+            rtols = cfg["scipy_rtols"][method]
+            if common.full():
+                rtols = sorted(set(rtols) | set(cfg["rtols"]))
             for rtol in rtols:
                 out = {}
 
@@ -141,8 +143,14 @@ def main():
                 )
                 records.append(rec)
                 msg = f"{label}: t_eval {rec['median_s']*1e3:9.1f} ms"
-                if not slow:
+                # The run to t_end only (the time of target a) follows whenever the t_eval run
+                # finished: the comparison at equal error may need a slow, tight run.
+                try:
                     times_end, _ = common.time_runs(lambda: run(None), n)
+                except common.TimeLimit:
+                    times_end = None
+                    msg += f", end only did not finish within {common.limit_s():g} s"
+                if times_end:
                     end = common.record(
                         "e", f"SciPy {method}", sc["name"], rtol, 0.0, times_end,
                         common.save_traj(
@@ -150,7 +158,8 @@ def main():
                         ),
                         1, sol.y.shape[0],
                         steps=out["steps"], rhs_evals=int(out["sol"].nfev),
-                        jac_evals=int(out["sol"].njev), note="no t_eval (to t_end only)",
+                        jac_evals=int(out["sol"].njev),
+                        note="no t_eval (to t_end only)" + ("; 1 run (slow)" if len(times_end) == 1 and n > 1 else ""),
                     )
                     records.append(end)
                     msg += f", end only {end['median_s']*1e3:9.1f} ms"
