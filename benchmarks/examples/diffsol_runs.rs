@@ -35,7 +35,7 @@ fn solve<const N: usize>(
     rtol: f64,
     t_end: f64,
     t_eval: &[f64],
-) -> Outcome
+) -> Result<Outcome, String>
 where
     Stage<N>: StageModel<N>,
 {
@@ -65,16 +65,16 @@ where
         ($s:expr) => {{
             let mut s = $s;
             let y: Vec<f64> = if t_eval.is_empty() {
-                s.set_stop_time(t_end).expect("stop time");
+                s.set_stop_time(t_end).map_err(|e| e.to_string())?;
                 loop {
-                    match s.step().expect("diffsol step") {
+                    match s.step().map_err(|e| e.to_string())? {
                         OdeSolverStopReason::TstopReached => break,
                         _ => continue,
                     }
                 }
                 s.state().y.clone_as_vec()
             } else {
-                let (ys, _) = s.solve_dense(t_eval).expect("diffsol solve_dense");
+                let (ys, _) = s.solve_dense(t_eval).map_err(|e| e.to_string())?;
                 let (nr, nc) = (ys.nrows(), ys.ncols());
                 let mut out = Vec::with_capacity(nr * nc);
                 for j in 0..nc {
@@ -85,12 +85,12 @@ where
                 out
             };
             let st = s.get_statistics();
-            Outcome {
+            Ok(Outcome {
                 steps: st.number_of_steps as u64,
                 rhs: rhs_calls.get(),
                 jac_setups: st.number_of_linear_solver_setups as u64,
                 y,
-            }
+            })
         }};
     }
     match solver {
@@ -122,8 +122,13 @@ where
                 }
             }
             for (h, te) in [(0.0, &[][..]), (h_out, &t_eval[..])] {
+                if let Err(e) = solve(&stage, solver, rtol, sc.t_end, te) {
+                    eprintln!("  f {:18} {solver:8} rtol {rtol:e}: failed: {e}", sc.name);
+                    continue;
+                }
                 let (times, out) =
                     time_runs(min_reps(), || solve(&stage, solver, rtol, sc.t_end, te));
+                let out = out.expect("a second run succeeds like the first");
                 let id = slug(&["f", &sc.name, solver, &fmt_g(rtol), &fmt_g(h)]);
                 let n_out = out.y.len() / N;
                 let rec = Record {
@@ -163,8 +168,8 @@ fn main() {
     let mut records = Vec::new();
     for sc in &cfg.scenarios {
         match sc.system.as_str() {
-            "alpha" => bench::<4>(sc, &cfg.rtols, cfg.output_step, &mut records),
-            "beta" => bench::<6>(sc, &cfg.rtols, cfg.output_step, &mut records),
+            "alpha" => bench::<4>(sc, cfg.diffsol_rtols(), cfg.output_step, &mut records),
+            "beta" => bench::<6>(sc, cfg.diffsol_rtols(), cfg.output_step, &mut records),
             other => panic!("unknown system {other}"),
         }
     }

@@ -220,7 +220,7 @@ def main():
       "equal or smaller error has a run close to ours.")
     w("- f: diffsol (nalgebra dense LU) with the model's rhs and analytic Jacobian through `OdeBuilder::rhs_implicit` "
       "(the Jacobian-vector product J(x) v); BDF, ESDIRK34, TR-BDF2, Tsit45; `solve_dense` on the 1 ms grid or "
-      "stepping to t_end.")
+      "stepping to t_end; each on a ladder of rtol 1e-6 to 1e-10, as LSODA.")
     w("- Tolerances: every adaptive method gets the same rtol and atol_i = rtol * nominal_i "
       "(1 mm, 10 mm/s, f_C/sigma_0 for z, 1 mm s).")
     rname = next(iter(ref_info.values()))["runner"] if ref_info else "n/a"

@@ -30,7 +30,22 @@ fn yes() -> bool {
 pub struct Config {
     pub output_step: f64,
     pub rtols: Vec<f64>,
+    /// Tolerances of the diffsol runs; `rtols` if empty.
+    #[serde(default)]
+    pub diffsol_rtols: Vec<f64>,
     pub scenarios: Vec<Scenario>,
+}
+
+impl Config {
+    /// diffsol runs on a ladder of tolerances, so that the comparison at equal or smaller
+    /// error finds a run close to ours.
+    pub fn diffsol_rtols(&self) -> &[f64] {
+        if self.diffsol_rtols.is_empty() {
+            &self.rtols
+        } else {
+            &self.diffsol_rtols
+        }
+    }
 }
 
 impl Scenario {
