@@ -204,7 +204,9 @@ def main():
     w("## Method")
     w("")
     w("- a: `Integrator::integrate_to` through the Rust API on `Stage<N>` (every `Method`: auto, the explicit dopri5, the implicit method), "
-      "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out.")
+      "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out. For the "
+      "target against SciPy, a (auto, rtol 1e-6, to t_end) also runs 5 times right after each SciPy run to "
+      "t_end, in a helper process (`rust_api --serve`): that ratio compares runs made at the same moments.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
       "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance. "
@@ -297,14 +299,24 @@ def main():
             res.append((False, f"{name}: no run of a"))
             continue
         a = a[0]
-        s, eq_err = fastest_at_error(pick(group="e", sc=name, h=0.0), a["error"])
-        if s is None:
+        # Each SciPy run to t_end was followed by runs of a (`a_interleaved_s`); the ratio of
+        # those is the measure, and the comparator the SciPy run at equal or smaller error with
+        # the smallest ratio (the fastest one, relative to a at the same moments).
+        cands = [c for c in pick(group="e", sc=name, h=0.0) if timed(c)]
+        for c in cands:
+            c["a_same_time"] = c.get("a_interleaved_s") or a["median_s"]
+            c["ratio"] = c["median_s"] / c["a_same_time"]
+        good = [c for c in cands if c["error"] == c["error"] and c["error"] <= a["error"] * 1.0000001]
+        eq_err = bool(good)
+        pool = good or cands
+        if not pool:
             res.append((False, f"{name}: no SciPy run"))
             continue
-        ratio = s["median_s"] / a["median_s"]
-        res.append((ratio >= 100, f"{name}: a {fmt_t(a['median_s'])} (error {fmt_e(a['error'])}) vs {s['runner']} rtol "
-                    f"{s['rtol']:g} {fmt_t(s['median_s'])} (error {fmt_e(s['error'])}{'' if eq_err else ', less accurate'}): "
-                    f"{ratio:.3g}x (target >= 100x)"))
+        s = min(pool, key=lambda c: c["ratio"])
+        ratio = s["ratio"]
+        when = "timed after each run of the SciPy one" if s.get("a_interleaved_s") else "its own runs"
+        res.append((ratio >= 100, f"{name}: a {fmt_t(s['a_same_time'])} (error {fmt_e(a['error'])}; {when}) vs {s['runner']} rtol {s['rtol']:g} {fmt_t(s['median_s'])} (error "
+                    f"{fmt_e(s['error'])}{'' if eq_err else ', less accurate'}): {ratio:.3g}x (target >= 100x)"))
     verdict("a >= 100x faster than the fastest SciPy method at equal or smaller error (t_end only), every scenario", res)
 
     res = []

@@ -9,6 +9,8 @@ reference independently.
 """
 
 import json
+import statistics
+import subprocess
 import sys
 import time
 import warnings
@@ -71,6 +73,34 @@ def solve(sc, method, rtol, t_eval, limit=None):
     return sol, cls.steps
 
 
+class RustA:
+    """Our integrator (a) at the default settings in a helper process (`rust_api --serve`),
+    timed right after each SciPy run to t_end: the ratio of the two then compares runs made at
+    the same moments, on a machine whose speed drifts by tens of percent within minutes."""
+
+    RUNS = 5
+
+    def __init__(self):
+        exe = common.ROOT / "target" / "release" / "rust_api"
+        self.proc = None
+        if exe.exists():
+            self.proc = subprocess.Popen(
+                [str(exe), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+            )
+
+    def times(self, name):
+        if self.proc is None:
+            return []
+        self.proc.stdin.write(f"{name} {self.RUNS}\n")
+        self.proc.stdin.flush()
+        return [float(v) for v in self.proc.stdout.readline().split()]
+
+    def close(self):
+        if self.proc is not None:
+            self.proc.stdin.close()
+            self.proc.wait()
+
+
 def crosscheck(sc, h_out):
     """Radau at rtol 1e-12 on the 1 ms grid, cached; path of the stored trajectory."""
     d = common.OUT / "crosscheck"
@@ -96,6 +126,7 @@ def main():
     n = common.reps()
     only = set(sys.argv[1:]) or set(METHODS)
     records, checks = [], {}
+    rust_a = RustA()
     for sc in cfg["scenarios"]:
         if sc.get("crosscheck"):
             checks[sc["name"]] = crosscheck(sc, h)
@@ -145,8 +176,15 @@ def main():
                 msg = f"{label}: t_eval {rec['median_s']*1e3:9.1f} ms"
                 # The run to t_end only (the time of target a) follows whenever the t_eval run
                 # finished: the comparison at equal error may need a slow, tight run.
+                times_end, a_times = [], []
                 try:
-                    times_end, _ = common.time_runs(lambda: run(None), n)
+                    for _ in range(n):
+                        t0 = time.perf_counter()
+                        run(None)
+                        times_end.append(time.perf_counter() - t0)
+                        a_times += rust_a.times(sc["name"])
+                        if times_end[0] > common.slow_s():
+                            break
                 except common.TimeLimit:
                     times_end = None
                     msg += f", end only did not finish within {common.limit_s():g} s"
@@ -160,10 +198,13 @@ def main():
                         steps=out["steps"], rhs_evals=int(out["sol"].nfev),
                         jac_evals=int(out["sol"].njev),
                         note="no t_eval (to t_end only)" + ("; 1 run (slow)" if len(times_end) == 1 and n > 1 else ""),
+                        a_interleaved_times=a_times,
+                        a_interleaved_s=statistics.median(a_times) if a_times else None,
                     )
                     records.append(end)
                     msg += f", end only {end['median_s']*1e3:9.1f} ms"
                 print(f"{msg}, {rec['steps']} steps, {rec['rhs_evals']} rhs", flush=True)
+    rust_a.close()
     common.write_results("e_scipy", records)
     (common.OUT / "results" / "crosscheck.json").write_text(json.dumps(checks, indent=1))
 

@@ -84,11 +84,16 @@ pub fn out_dir() -> PathBuf {
         .unwrap_or_else(|| root().join("target").join("bench"))
 }
 
-/// The scenarios, filtered by `$BENCH_SCENARIOS` (comma-separated names) when set.
-pub fn load_config() -> Config {
+/// Every scenario of `benchmarks/scenarios.json`.
+pub fn load_all() -> Config {
     let path = root().join("benchmarks").join("scenarios.json");
     let text = std::fs::read_to_string(&path).expect("read benchmarks/scenarios.json");
-    let mut cfg: Config = serde_json::from_str(&text).expect("parse scenarios.json");
+    serde_json::from_str(&text).expect("parse scenarios.json")
+}
+
+/// The scenarios, filtered by `$BENCH_SCENARIOS` (comma-separated names) when set.
+pub fn load_config() -> Config {
+    let mut cfg = load_all();
     if let Ok(only) = std::env::var("BENCH_SCENARIOS") {
         let keep: Vec<&str> = only.split(',').collect();
         cfg.scenarios.retain(|s| keep.contains(&s.name.as_str()));

@@ -2,6 +2,11 @@
 //!
 //! Per scenario, tolerance and method: one call to `t_end` (no output), and calls at every
 //! output point of the 1 ms and 0.1 ms grids, copying the state out each time.
+//!
+//! `--serve`: reads lines `SCENARIO K` from stdin and answers each with the wall times of `K`
+//! runs of the default configuration (auto, the first rtol, to t_end only), one line of
+//! seconds. The SciPy runner alternates these with its own runs, so that the ratio of the two
+//! is measured at the same moments of a machine whose speed drifts.
 
 use benchmarks::{fmt_g, load_config, min_reps, save_traj, slug, time_runs, write_results, Record};
 use benchmarks::{median, run_grid, Scenario};
@@ -105,7 +110,53 @@ where
     }
 }
 
+/// Wall times of `k` default runs of `sc` (after one warm-up run).
+fn default_times<const N: usize>(sc: &Scenario, rtol: f64, k: usize) -> Vec<f64>
+where
+    Stage<N>: StageModel<N>,
+{
+    let stage: Stage<N> = sc.stage();
+    let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
+    let run = || run_end(&stage, settings, sc.t_end).expect("the default run succeeds");
+    run();
+    (0..k)
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            std::hint::black_box(run());
+            t0.elapsed().as_secs_f64()
+        })
+        .collect()
+}
+
+fn serve() {
+    use std::io::{BufRead, Write};
+    let cfg = benchmarks::load_all();
+    let rtol = cfg.rtols[0];
+    let stdout = std::io::stdout();
+    for line in std::io::stdin().lock().lines() {
+        let line = line.expect("read stdin");
+        let mut it = line.split_whitespace();
+        let (Some(name), Some(k)) = (it.next(), it.next().and_then(|k| k.parse().ok())) else {
+            continue;
+        };
+        let Some(sc) = cfg.scenarios.iter().find(|s| s.name == name) else {
+            writeln!(stdout.lock(), "unknown scenario {name}").expect("write stdout");
+            continue;
+        };
+        let times = match sc.system.as_str() {
+            "alpha" => default_times::<4>(sc, rtol, k),
+            _ => default_times::<6>(sc, rtol, k),
+        };
+        let text: Vec<String> = times.iter().map(|t| format!("{t:e}")).collect();
+        writeln!(stdout.lock(), "{}", text.join(" ")).expect("write stdout");
+    }
+}
+
 fn main() {
+    if std::env::args().nth(1).as_deref() == Some("--serve") {
+        serve();
+        return;
+    }
     let cfg = load_config();
     let mut records = Vec::new();
     for sc in &cfg.scenarios {
