@@ -174,15 +174,17 @@ def main():
             out.append(r)
         return out
 
-    def fastest_at_error(cands, err):
-        """Fastest timed candidate with error <= err; else fastest overall, flagged."""
+    def at_error(cands, err):
+        """The timed candidates with error <= err and True; if there are none, all timed ones
+        and False (a comparison with them is a lower bound)."""
         cands = [c for c in cands if timed(c)]
         good = [c for c in cands if c["error"] == c["error"] and c["error"] <= err * 1.0000001]
-        if good:
-            return min(good, key=lambda c: c["median_s"]), True
-        if cands:
-            return min(cands, key=lambda c: c["median_s"]), False
-        return None, False
+        return (good, True) if good else (cands, False)
+
+    def fastest_at_error(cands, err):
+        """Fastest timed candidate with error <= err; else fastest overall, flagged."""
+        pool, eq_err = at_error(cands, err)
+        return (min(pool, key=lambda c: c["median_s"]) if pool else None), eq_err
 
     lines = []
     w = lines.append
@@ -302,13 +304,10 @@ def main():
         # Each SciPy run to t_end was followed by runs of a (`a_interleaved_s`); the ratio of
         # those is the measure, and the comparator the SciPy run at equal or smaller error with
         # the smallest ratio (the fastest one, relative to a at the same moments).
-        cands = [c for c in pick(group="e", sc=name, h=0.0) if timed(c)]
-        for c in cands:
+        pool, eq_err = at_error(pick(group="e", sc=name, h=0.0), a["error"])
+        for c in pool:
             c["a_same_time"] = c.get("a_interleaved_s") or a["median_s"]
             c["ratio"] = c["median_s"] / c["a_same_time"]
-        good = [c for c in cands if c["error"] == c["error"] and c["error"] <= a["error"] * 1.0000001]
-        eq_err = bool(good)
-        pool = good or cands
         if not pool:
             res.append((False, f"{name}: no SciPy run"))
             continue

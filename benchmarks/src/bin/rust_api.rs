@@ -5,7 +5,7 @@
 //!
 //! `--serve`: reads lines `SCENARIO K` from stdin and answers each with the wall times of `K`
 //! runs of the default configuration (auto, the first rtol, to t_end only), one line of
-//! seconds. The SciPy runner alternates these with its own runs, so that the ratio of the two
+//! seconds (an empty line, and a message on stderr, for a request it cannot serve). The SciPy runner alternates these with its own runs, so that the ratio of the two
 //! is measured at the same moments of a machine whose speed drifts.
 
 use benchmarks::{fmt_g, load_config, min_reps, save_traj, slug, time_runs, write_results, Record};
@@ -136,16 +136,16 @@ fn serve() {
     for line in std::io::stdin().lock().lines() {
         let line = line.expect("read stdin");
         let mut it = line.split_whitespace();
-        let (Some(name), Some(k)) = (it.next(), it.next().and_then(|k| k.parse().ok())) else {
-            continue;
-        };
-        let Some(sc) = cfg.scenarios.iter().find(|s| s.name == name) else {
-            writeln!(stdout.lock(), "unknown scenario {name}").expect("write stdout");
-            continue;
-        };
-        let times = match sc.system.as_str() {
-            "alpha" => default_times::<4>(sc, rtol, k),
-            _ => default_times::<6>(sc, rtol, k),
+        let name = it.next().unwrap_or("");
+        let k = it.next().and_then(|k| k.parse().ok());
+        let sc = cfg.scenarios.iter().find(|s| s.name == name);
+        let times = match (sc, k) {
+            (Some(sc), Some(k)) if sc.system == "alpha" => default_times::<4>(sc, rtol, k),
+            (Some(sc), Some(k)) if sc.system == "beta" => default_times::<6>(sc, rtol, k),
+            _ => {
+                eprintln!("rust_api --serve: cannot serve '{line}' (SCENARIO K)");
+                Vec::new()
+            }
         };
         let text: Vec<String> = times.iter().map(|t| format!("{t:e}")).collect();
         writeln!(stdout.lock(), "{}", text.join(" ")).expect("write stdout");
