@@ -222,6 +222,22 @@ fn auto_goes_implicit_in_steady_slip() {
     assert!(d < 1e-5, "{d:e}");
 }
 
+/// System alpha at the defaults: from about 0.15 s on DOPRI5's step sits at its stability limit
+/// (the bristle eigenvalue, h of about 0.9 ms); the stiffness test must see that and switch
+/// soon. With the threshold at 3.25 (Hairer's), its estimates of 2.9 to 3.3 held the explicit
+/// method until 0.30 s, some 100 steps longer.
+#[test]
+fn auto_leaves_the_stability_limited_explicit_phase_soon() {
+    let sys: Alpha = stage(Params::default());
+    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    ig.integrate_to(&sys, 0.1).unwrap();
+    assert_eq!(ig.active_method(), Method::Explicit, "{:?}", ig.stats());
+    ig.integrate_to(&sys, 0.25).unwrap();
+    assert_eq!(ig.active_method(), Method::Implicit, "{:?}", ig.stats());
+    assert_eq!(ig.stats().method_switches, 1);
+}
+
 /// Inputs as FMI's first-order input interpolation would set them: at every 1 ms point the
 /// reference becomes a new polynomial in t (`r = r_k + v_r (t - t_k)`) and the integrator is
 /// invalidated. The run must match the internal ramp, which is the same reference in closed form.

@@ -214,7 +214,7 @@ const R_FAC_MIN: f64 = 1.0 / 6.0;
 const R_FAC_MAX: f64 = 5.0;
 
 // Stiffness rule of [`Method::Auto`], see [`Integrator`].
-const STIFF_H_LAMBDA: f64 = 3.25;
+const STIFF_H_LAMBDA: f64 = 3.0;
 const STIFF_HITS: u32 = 15;
 /// While no step was found stiff, only every `STIFF_SAMPLE`-th DOPRI5 step is tested.
 const STIFF_SAMPLE: u64 = 8;
@@ -249,7 +249,8 @@ const H_LIMIT: f64 = 1e100;
 /// [`Method::Auto`] rule: it starts with DOPRI5. On every 8th DOPRI5 step, and on every step
 /// once one was found stiff, it estimates `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from
 /// the two last stages (both at `t + h`; Hairer's DOPRI5 test, weighted norms, sampled as his
-/// code does with NSTIFF). When that exceeds 3.25 (the stability boundary is about 3.3, so the
+/// code does with NSTIFF). When that exceeds 3.0 (the stability boundary is about 3.3 in the
+/// left half plane; a step held at it by the controller gives estimates of 2.9 to 3.3, so the
 /// step is limited by stability, not accuracy) on 15 tested steps without 6 consecutive tested
 /// steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
