@@ -224,8 +224,8 @@ fn auto_goes_implicit_in_steady_slip() {
 
 /// System alpha at the defaults: from about 0.15 s on DOPRI5's step sits at its stability limit
 /// (the bristle eigenvalue, h of about 0.9 ms); the stiffness test must see that and switch
-/// soon. With the threshold at 3.25 (Hairer's), its estimates of 2.9 to 3.3 held the explicit
-/// method until 0.30 s, some 100 steps longer.
+/// soon (at 0.235 s). With the threshold at 3.25 (Hairer's), its estimates of 2.9 to 3.3 held
+/// the explicit method until 0.30 s, some 100 steps longer.
 #[test]
 fn auto_leaves_the_stability_limited_explicit_phase_soon() {
     let sys: Alpha = stage(Params::default());
@@ -236,6 +236,22 @@ fn auto_leaves_the_stability_limited_explicit_phase_soon() {
     ig.integrate_to(&sys, 0.25).unwrap();
     assert_eq!(ig.active_method(), Method::Implicit, "{:?}", ig.stats());
     assert_eq!(ig.stats().method_switches, 1);
+}
+
+/// The first 5 ms of the stiff alpha case: the bristles ring at some 12,000 rad/s and `v_t`
+/// crosses zero every 0.27 ms, each crossing a kink of LuGre's `|v|`. Shrinking a rejected
+/// crossing for an error of order h^2 retries it about once; shrinking as for order 5 took up
+/// to five retries (76 rejected against 189 accepted steps).
+#[test]
+fn kink_crossings_are_retried_about_once() {
+    let sys: Alpha = stage(stiff());
+    let s = Settings::with_nominals(Method::Explicit, 1e-6, &sys.state_nominals());
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    ig.integrate_to(&sys, 0.005).unwrap();
+    let st = ig.stats();
+    eprintln!("alpha stiff, 5 ms: {st:?}");
+    assert!(st.steps > 150, "{st:?}");
+    assert!(10 * st.rejected_steps <= 3 * st.steps, "{st:?}");
 }
 
 /// Inputs as FMI's first-order input interpolation would set them: at every 1 ms point the

@@ -78,6 +78,8 @@ pub(super) struct Trial<const N: usize> {
     /// Whether `h |lambda| > h_lambda_max` for the estimate `|lambda| = ||k7 - k6|| / ||x1 - x6||`
     /// (only when asked for); DOPRI5's stability boundary is about 3.3 on the negative real axis.
     pub stiff: bool,
+    /// Whether every stage lay in the smooth piece of the start point (no kink crossed).
+    pub smooth: bool,
 }
 
 /// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls, seven
@@ -148,6 +150,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
         err_sq,
         rhs_calls,
         stiff,
+        smooth,
     }
 }
 

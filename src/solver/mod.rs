@@ -209,12 +209,18 @@ const PI_EXPO: f64 = 0.2 - PI_BETA * 0.75;
 /// DOPRI5 keeps `FAC_MIN <= h_new / h <= FAC_MAX` (Hairer's FAC1, FAC2).
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
+/// After a rejected trial whose stages crossed a kink of `f` (where `f` is continuous but its
+/// derivative jumps, LuGre's `|v|`), both methods shrink the step as `err^(-1/2)`: the local
+/// error of such a trial is of order `h^2` whatever the method's order, and the usual
+/// `err^(-1/5)` or `err^(-1/4)` shrinks too little, so that a crossing took up to five
+/// rejections in a row, each shrinking by only 10 to 20%.
+const KINK_EXPO: f64 = 0.5;
 // RODAS: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
 const R_FAC_MIN: f64 = 1.0 / 6.0;
 const R_FAC_MAX: f64 = 5.0;
 
 // Stiffness rule of [`Method::Auto`], see [`Integrator`].
-const STIFF_H_LAMBDA: f64 = 3.0;
+const STIFF_H_LAMBDA: f64 = 2.8;
 const STIFF_HITS: u32 = 15;
 /// While no step was found stiff, only every `STIFF_SAMPLE`-th DOPRI5 step is tested.
 const STIFF_SAMPLE: u64 = 8;
@@ -249,8 +255,8 @@ const H_LIMIT: f64 = 1e100;
 /// [`Method::Auto`] rule: it starts with DOPRI5. On every 8th DOPRI5 step, and on every step
 /// once one was found stiff, it estimates `h |lambda| = h ||f(x1) - f(x6)|| / ||x1 - x6||` from
 /// the two last stages (both at `t + h`; Hairer's DOPRI5 test, weighted norms, sampled as his
-/// code does with NSTIFF). When that exceeds 3.0 (the stability boundary is about 3.3 in the
-/// left half plane; a step held at it by the controller gives estimates of 2.9 to 3.3, so the
+/// code does with NSTIFF). When that exceeds 2.8 (the stability boundary is about 3.3 in the
+/// left half plane, and a step held at it by the controller gives estimates of 2.9 to 3.3: the
 /// step is limited by stability, not accuracy) on 15 tested steps without 6 consecutive tested
 /// steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
@@ -611,7 +617,9 @@ impl<const N: usize> Integrator<N> {
             }
             Ok(true)
         } else {
-            self.h = h * FAC_MIN.max(SAFE * (-PI_EXPO * ln_err).exp());
+            // A trial across a kink has an error of order h^2, not h^5: shrink for that.
+            let expo = if tr.smooth { PI_EXPO } else { KINK_EXPO };
+            self.h = h * FAC_MIN.max(SAFE * (-expo * ln_err).exp());
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             Ok(false)
@@ -673,7 +681,12 @@ impl<const N: usize> Integrator<N> {
         }
         let fac = (err.sqrt().sqrt() / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
-            self.h = h / fac;
+            self.h = if tr.smooth {
+                h / fac
+            } else {
+                // Across a kink the error is of order h^2, not h^4: shrink for that.
+                h * (SAFE / err.sqrt()).max(1.0 / R_FAC_MAX)
+            };
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             return Ok(false);

@@ -164,6 +164,8 @@ pub(super) struct Trial<const N: usize> {
     pub err: f64,
     /// Right-hand side calls made: 5, or 6 with the mid-step defect.
     pub rhs_calls: u64,
+    /// Whether every stage lay in the smooth piece of the start point (no kink crossed).
+    pub smooth: bool,
 }
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
@@ -227,6 +229,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
         dense: [*x, x1, c2, c3, SVector::zeros()],
         err,
         rhs_calls,
+        smooth,
     }
 }
 
