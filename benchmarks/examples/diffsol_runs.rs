@@ -146,6 +146,7 @@ where
                     rhs_evals: Some(out.rhs),
                     jac_evals: Some(out.jac_setups),
                     note: "jac_evals = linear solver setups (Jacobian + LU)".into(),
+                    end_interleaved_s: None,
                 };
                 eprintln!(
                     "  f {:18} {:8} rtol {:e} h {:e}: {:9.3} ms, {} steps, {} rhs",

@@ -199,14 +199,16 @@ def main():
       f"FMPy {info['fmpy']}; diffsol {info['diffsol']}")
     w(f"- Date: {info['date']}; commit {info['commit']}")
     w(f"- Timing: median wall time over >= {common.reps()} runs (Rust runners: one warm-up, then at least "
-      f"{common.reps()} runs and more up to 0.3 s; Python runners: a configuration whose first run exceeds "
+      f"{common.reps()} runs and more up to 0.3 s; Python runners: SciPy's runs to t_end only continue up to "
+      "1 s (at most 25 runs); a configuration whose first run exceeds "
       f"{common.slow_s():g} s is timed once and says so; runs beyond {common.limit_s():g} s are stopped and "
       "reported as not finished).")
     w("")
     w("## Method")
     w("")
     w("- a: `Integrator::integrate_to` through the Rust API on `Stage<N>` (every `Method`: auto, the explicit dopri5, the implicit method), "
-      "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out. For the "
+      "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out (the grid runs "
+      "alternate with runs to t_end, whose median is the base of the cost per output point). For the "
       "target against SciPy, a (auto, rtol 1e-6, to t_end) also runs 5 times right after each SciPy run to "
       "t_end, in a helper process (`rust_api --serve`): that ratio compares runs made at the same moments.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
@@ -344,10 +346,13 @@ def main():
             if not end or not g or not timed(end[0]) or not timed(g[0]):
                 continue
             n = g[0]["n_out"] - 1
-            per = (g[0]["median_s"] - end[0]["median_s"]) / n
-            res.append((per <= 150 * NS, f"{name}, {h*1e3:g} ms: ({fmt_t(g[0]['median_s'])} - {fmt_t(end[0]['median_s'])}) / "
+            # The runs to t_end only that alternated with the grid's, when recorded.
+            t_end_s = g[0].get("end_interleaved_s") or end[0]["median_s"]
+            per = (g[0]["median_s"] - t_end_s) / n
+            res.append((per <= 150 * NS, f"{name}, {h*1e3:g} ms: ({fmt_t(g[0]['median_s'])} - {fmt_t(t_end_s)}) / "
                         f"{n:,} points = {per/NS:.0f} ns per communication point (target <= 150 ns)"))
-    verdict("a communication step served from dense output costs <= 150 ns (a on a grid minus a to t_end, per point)", res)
+    verdict("a communication step served from dense output costs <= 150 ns (a on a grid minus a to t_end, runs "
+            "alternating, per point)", res)
 
     res = []
     for name in scen:

@@ -101,6 +101,11 @@ class RustA:
             self.proc.wait()
 
 
+# Runs to t_end only (the time of the target against SciPy): more than reps() up to this long.
+END_MORE_S = 1.0
+END_MAX_RUNS = 25
+
+
 def crosscheck(sc, h_out):
     """Radau at rtol 1e-12 on the 1 ms grid, cached; path of the stored trajectory."""
     d = common.OUT / "crosscheck"
@@ -176,9 +181,16 @@ def main():
                 msg = f"{label}: t_eval {rec['median_s']*1e3:9.1f} ms"
                 # The run to t_end only (the time of target a) follows whenever the t_eval run
                 # finished: the comparison at equal error may need a slow, tight run.
+                # At least n runs and, for fast configurations, more up to END_MORE_S (at most
+                # END_MAX_RUNS): one invocation showed LSODA runs of 25 to 37 ms on the same
+                # configuration, and the median of five moved the ratio by a third between two
+                # invocations.
                 times_end, a_times = [], []
                 try:
-                    for _ in range(n):
+                    t_start = time.perf_counter()
+                    while len(times_end) < n or (
+                        time.perf_counter() - t_start < END_MORE_S and len(times_end) < END_MAX_RUNS
+                    ):
                         t0 = time.perf_counter()
                         run(None)
                         times_end.append(time.perf_counter() - t0)

@@ -207,6 +207,10 @@ pub struct Record {
     pub rhs_evals: Option<u64>,
     pub jac_evals: Option<u64>,
     pub note: String,
+    /// For a run on an output grid: the median of runs to `t_end` only that alternated with its
+    /// runs, so that the cost per output point is a difference of times taken at the same moments.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_interleaved_s: Option<f64>,
 }
 
 /// Writes an `(n_out, n_states)` row-major trajectory as raw little-endian f64.

@@ -357,6 +357,7 @@ fn main() {
                         note: "dlopen of the shipped .so; fmi2DoStep + fmi2GetReal(states) per \
                                point; runs alternate with the Rust API's"
                             .into(),
+                        end_interleaved_s: None,
                     };
                 let id = slug(&["b", &sc.name, &fmt_g(rtol), &fmt_g(h)]);
                 let rec = record("FMU CS native C loop", "b", times, &id, &buf);

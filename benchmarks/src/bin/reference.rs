@@ -50,6 +50,7 @@ where
         rhs_evals: Some(st.rhs_evals),
         jac_evals: Some(st.jacobian_evals),
         note: String::new(),
+        end_interleaved_s: None,
     }
 }
 

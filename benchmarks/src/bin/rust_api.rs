@@ -8,7 +8,9 @@
 //! seconds (an empty line, and a message on stderr, for a request it cannot serve). The SciPy runner alternates these with its own runs, so that the ratio of the two
 //! is measured at the same moments of a machine whose speed drifts.
 
-use benchmarks::{fmt_g, load_config, min_reps, save_traj, slug, time_runs, write_results, Record};
+use benchmarks::{
+    fmt_g, load_config, min_reps, save_traj, slug, time_pairs, time_runs, write_results, Record,
+};
 use benchmarks::{median, run_grid, Scenario};
 use motion_stage::model::stage::{Stage, StageModel};
 use motion_stage::solver::{Integrator, Method, Settings, Stats};
@@ -68,6 +70,7 @@ where
                         stats.method_switches,
                         stats.served_from_dense_output
                     ),
+                    end_interleaved_s: None,
                 };
             if let Err(e) = run_end(&stage, settings, sc.t_end) {
                 eprintln!("  a {} {} rtol {rtol:e}: {e}", sc.name, method.name());
@@ -84,13 +87,23 @@ where
             for h in [h_out, h_out / 10.0] {
                 let n = sc.n_intervals(h);
                 let mut buf = Vec::with_capacity((n + 1) * N);
-                let (times, res) =
-                    time_runs(reps, || run_grid(&stage, settings, sc.t_end, n, &mut buf));
+                // Alternating with runs to t_end only: the difference of the two medians, the
+                // cost of the output points, is then not the drift of the machine's speed.
+                let mut res = Err(String::from("not run"));
+                let (times, end_times) = time_pairs(
+                    reps,
+                    || res = run_grid(&stage, settings, sc.t_end, n, &mut buf),
+                    || {
+                        std::hint::black_box(run_end(&stage, settings, sc.t_end)).ok();
+                    },
+                );
                 let id = slug(&["a", &sc.name, method.name(), &fmt_g(rtol), &fmt_g(h)]);
                 match res {
                     Ok(stats) => {
                         let traj = save_traj(&id, &buf);
-                        records.push(base(h, times, stats, Some(traj), n + 1));
+                        let mut r = base(h, times, stats, Some(traj), n + 1);
+                        r.end_interleaved_s = Some(median(&end_times));
+                        records.push(r);
                     }
                     Err(e) => records.push(failed(base(h, times, Stats::default(), None, 0), &e)),
                 }
