@@ -31,6 +31,15 @@ fn stage<const N: usize>(p: Params) -> Stage<N> {
     Stage::new(p, Default::default())
 }
 
+/// An integrator at rtol 1e-6 (the FMU's default) from rest at the origin.
+fn at_rest<const N: usize>(sys: &Stage<N>, method: Method) -> Integrator<N>
+where
+    Stage<N>: StageModel<N>,
+{
+    let s = Settings::with_nominals(method, 1e-6, &sys.state_nominals());
+    Integrator::new(s, 0.0, SVector::zeros())
+}
+
 /// States at `t = i * 1 ms`, `i = 0..=SAMPLES`, from rest at the origin, one call per sample.
 fn run<const N: usize>(
     sys: &Stage<N>,
@@ -172,8 +181,7 @@ fn beta_limit_cycle() {
 
 fn run_stiff(method: Method) -> (SVector<f64, 6>, Stats) {
     let sys: Beta = stage(stiff());
-    let s = Settings::with_nominals(method, 1e-6, &sys.state_nominals());
-    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut ig = at_rest(&sys, method);
     ig.integrate_to(&sys, 0.5).unwrap();
     (ig.state(), ig.stats())
 }
@@ -202,13 +210,12 @@ fn stiff_bristles() {
 #[test]
 fn auto_goes_implicit_in_steady_slip() {
     let sys: Alpha = stage(Params::default());
-    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
-    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut ig = at_rest(&sys, Method::Auto);
     ig.integrate_to(&sys, 10.0).unwrap();
     let st = ig.stats();
     eprintln!("alpha 10 s auto: {st:?}");
     assert_eq!(ig.active_method(), Method::Implicit);
-    let mut one = Integrator::new(s, 0.0, SVector::zeros());
+    let mut one = at_rest(&sys, Method::Auto);
     for i in 1..=10_000u32 {
         one.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
     }
@@ -229,8 +236,7 @@ fn auto_goes_implicit_in_steady_slip() {
 #[test]
 fn auto_leaves_the_stability_limited_explicit_phase_soon() {
     let sys: Alpha = stage(Params::default());
-    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
-    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut ig = at_rest(&sys, Method::Auto);
     ig.integrate_to(&sys, 0.1).unwrap();
     assert_eq!(ig.active_method(), Method::Explicit, "{:?}", ig.stats());
     ig.integrate_to(&sys, 0.25).unwrap();
@@ -245,8 +251,7 @@ fn auto_leaves_the_stability_limited_explicit_phase_soon() {
 #[test]
 fn kink_crossings_are_retried_about_once() {
     let sys: Alpha = stage(stiff());
-    let s = Settings::with_nominals(Method::Explicit, 1e-6, &sys.state_nominals());
-    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut ig = at_rest(&sys, Method::Explicit);
     ig.integrate_to(&sys, 0.005).unwrap();
     let st = ig.stats();
     eprintln!("alpha stiff, 5 ms: {st:?}");
@@ -309,8 +314,7 @@ fn external_polynomial_inputs_match_the_internal_ramp() {
 #[test]
 fn stiff_run_restored_from_json_continues_bit_for_bit() {
     let sys: Beta = stage(stiff());
-    let s = Settings::with_nominals(Method::Auto, 1e-6, &sys.state_nominals());
-    let mut a = Integrator::new(s, 0.0, SVector::zeros());
+    let mut a = at_rest(&sys, Method::Auto);
     for i in 1..=100u32 {
         a.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
     }

@@ -685,7 +685,7 @@ impl<const N: usize> Integrator<N> {
                 h / fac
             } else {
                 // Across a kink the error is of order h^2, not h^4: shrink for that.
-                h * (SAFE / err.sqrt()).max(1.0 / R_FAC_MAX)
+                h * (SAFE * err.powf(-KINK_EXPO)).max(1.0 / R_FAC_MAX)
             };
             self.stats.rejected_steps += 1;
             self.rejected_last = true;

@@ -5,8 +5,9 @@
 //!
 //! `--serve`: reads lines `SCENARIO K` from stdin and answers each with the wall times of `K`
 //! runs of the default configuration (auto, the first rtol, to t_end only), one line of
-//! seconds (an empty line, and a message on stderr, for a request it cannot serve). The SciPy runner alternates these with its own runs, so that the ratio of the two
-//! is measured at the same moments of a machine whose speed drifts.
+//! seconds (an empty line, and a message on stderr, for a request it cannot serve). The SciPy
+//! runner alternates these with its own runs, so that the ratio of the two is measured at the
+//! same moments of a machine whose speed drifts.
 
 use benchmarks::{
     fmt_g, load_config, min_reps, save_traj, slug, time_pairs, time_runs, write_results, Record,
