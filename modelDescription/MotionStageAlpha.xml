@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MotionStageAlpha" guid="{b6bb52f0-312e-8a41-bada-168a62883be5}" description="Precision motion stage with LuGre friction, PID + feedforward (System alpha: conventional stage, one body)" version="0.1.0" license="MIT" generationTool="motion-stage fmu-build 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MotionStageAlpha" guid="{61b29dab-b9fc-8c1d-aa50-2d58a293fc82}" description="Precision motion stage with LuGre friction, PID + feedforward (System alpha: conventional stage, one body)" version="0.1.0" license="MIT" generationTool="motion-stage fmu-build 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="MotionStageAlpha" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="MotionStageAlpha" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -51,7 +51,7 @@
       <Enumeration>
         <Item name="auto" value="1" description="explicit, switching to implicit while the problem is stiff"/>
         <Item name="dopri5" value="2" description="Dormand-Prince 5(4), adaptive, explicit"/>
-        <Item name="rodas4" value="3" description="RODAS4, L-stable Rosenbrock method of order 4 using the analytic Jacobian"/>
+        <Item name="rodas5p" value="3" description="Rodas5P, L-stable Rosenbrock method of order 5 using the analytic Jacobian"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MotionStageBeta" guid="{71960a26-5d0d-873e-bc73-9c9a0423f6f0}" description="Precision motion stage with LuGre friction, PID + feedforward and a friction isolator between table and bearing (System beta)" version="0.1.0" license="MIT" generationTool="motion-stage fmu-build 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MotionStageBeta" guid="{df08457d-a749-89b1-ba08-4dd806f372aa}" description="Precision motion stage with LuGre friction, PID + feedforward and a friction isolator between table and bearing (System beta)" version="0.1.0" license="MIT" generationTool="motion-stage fmu-build 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="MotionStageBeta" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="MotionStageBeta" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -51,7 +51,7 @@
       <Enumeration>
         <Item name="auto" value="1" description="explicit, switching to implicit while the problem is stiff"/>
         <Item name="dopri5" value="2" description="Dormand-Prince 5(4), adaptive, explicit"/>
-        <Item name="rodas4" value="3" description="RODAS4, L-stable Rosenbrock method of order 4 using the analytic Jacobian"/>
+        <Item name="rodas5p" value="3" description="Rodas5P, L-stable Rosenbrock method of order 5 using the analytic Jacobian"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>

@@ -144,48 +144,52 @@ fn dopri5_is_fifth_order() {
     assert!((4.6..5.6).contains(&p), "stiff: order {p}");
 }
 
+/// Order 5; on the linear problems with constant coefficients the observed order runs above 5
+/// (5.3 to 6.0), on the forced one it is 4.8 to 4.9. Step sizes are chosen so that the finest
+/// error stays well above round-off (and above the finite-difference `df/dt` of `Forced`).
 #[test]
-fn rodas4_is_fourth_order() {
+fn rodas5p_is_fifth_order() {
     let t = 2.0;
     let p = observed_order(
         &Decay,
         Method::Implicit,
-        0.2,
+        0.5,
         Vector1::new(1.0),
         t,
         Vector1::new((-t).exp()),
     );
-    assert!((3.6..4.7).contains(&p), "decay: order {p}");
+    assert!((4.6..6.2).contains(&p), "decay: order {p}");
     let p = observed_order(
         &Oscillator,
         Method::Implicit,
-        0.2,
+        0.5,
         Vector2::new(1.0, 0.0),
         t,
         Vector2::new(t.cos(), -t.sin()),
     );
-    assert!((3.6..4.7).contains(&p), "oscillator: order {p}");
+    assert!((4.6..6.2).contains(&p), "oscillator: order {p}");
     // Steps 1e4 to 1e5 times longer than the fast time constant: L-stability damps it and the
-    // slow mode converges with order 4.
+    // slow mode converges with order 5.
     let x0 = Vector2::new(1.0, 0.0);
-    let p = observed_order(&Stiff, Method::Implicit, 0.1, x0, t, Stiff::exact(t, &x0));
-    assert!((3.6..4.7).contains(&p), "stiff: order {p}");
+    let t = 4.0;
+    let p = observed_order(&Stiff, Method::Implicit, 1.0, x0, t, Stiff::exact(t, &x0));
+    assert!((4.6..6.2).contains(&p), "stiff: order {p}");
     let p = observed_order(
         &Forced,
         Method::Implicit,
-        0.1,
+        0.2,
         Vector1::new(1.0),
         2.0,
         Vector1::new(2f64.sin() + (-10f64).exp()),
     );
-    assert!((3.6..4.7).contains(&p), "forced: order {p}");
+    assert!((4.6..6.2).contains(&p), "forced: order {p}");
 }
 
-/// Served values come from the continuous extensions: DOPRI5's of order 4, RODAS4's of order 3
-/// (local errors `h^5`, `h^4`; the order observed at mid-step points is at least that).
+/// Served values come from the continuous extensions of order 4, DOPRI5's and Rodas5P's (local
+/// errors `h^5`; the order observed at mid-step points is at least that).
 #[test]
 fn dense_output_order() {
-    for (method, h0, min_order) in [(Method::Explicit, 0.4, 3.7), (Method::Implicit, 0.2, 2.8)] {
+    for (method, h0, min_order) in [(Method::Explicit, 0.4, 3.7), (Method::Implicit, 0.2, 3.7)] {
         let errs: Vec<f64> = (0..4)
             .map(|k| {
                 let h = h0 / f64::powi(2.0, k);
@@ -214,12 +218,19 @@ fn dense_output_order() {
     }
 }
 
-/// Error at t = 10 of the oscillator for a tolerance (atol = rtol).
+/// Largest error of the oscillator at t = 0.5, 1, ..., 10 for a tolerance (atol = rtol). The
+/// largest over many points, not the error at one: the error of a single point can pass near
+/// zero as the phase of the error wave shifts with the tolerance.
 fn oscillator_error(method: Method, rtol: f64) -> f64 {
     let s = Settings::with_nominals(method, rtol, &Vector2::repeat(1.0));
     let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
-    ig.integrate_to(&Oscillator, 10.0).unwrap();
-    (ig.state() - Vector2::new(10f64.cos(), -10f64.sin())).amax()
+    (1..=20)
+        .map(|k| {
+            let t = 0.5 * k as f64;
+            ig.integrate_to(&Oscillator, t).unwrap();
+            (ig.state() - Vector2::new(t.cos(), -t.sin())).amax()
+        })
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -245,8 +256,8 @@ fn tolerance_proportionality() {
         for (w, r) in errs.windows(2).zip(&rtols) {
             let ratio = w[0] / w[1];
             assert!(
-                (3.0..35.0).contains(&ratio),
-                "{method:?} at rtol {r}: ratio {ratio}"
+                (5.0..20.0).contains(&ratio),
+                "{method:?} at rtol {r}: ratio {ratio}, errors {errs:?}"
             );
         }
         // And the error is of the order of the tolerance, not far above it.

@@ -113,18 +113,18 @@ where
     let d = deviation(&ref_explicit, &sp);
     assert!(d < ref_bound, "{name}: dopri5 1e-11 vs scipy {d:e}");
     let d = deviation(&ref_implicit, &sp);
-    assert!(d < ref_bound, "{name}: rodas4 1e-11 vs scipy {d:e}");
+    assert!(d < ref_bound, "{name}: rodas5p 1e-11 vs scipy {d:e}");
     let mut failures = Vec::new();
     for rtol in [1e-6, 1e-8] {
         let bound = factor * rtol;
         for method in [Method::Auto, Method::Explicit, Method::Implicit] {
             let (xs, st) = run(&sys, method, rtol, 0);
             let others: &[(&str, &[SVector<f64, N>])] = match method {
-                Method::Explicit => &[("rodas4 1e-11", &ref_implicit)],
+                Method::Explicit => &[("rodas5p 1e-11", &ref_implicit)],
                 Method::Implicit => &[("dopri5 1e-11", &ref_explicit)],
                 Method::Auto => &[
                     ("dopri5 1e-11", &ref_explicit),
-                    ("rodas4 1e-11", &ref_implicit),
+                    ("rodas5p 1e-11", &ref_implicit),
                 ],
             };
             for (what, r) in others.iter().chain([("scipy", &sp[..])].iter()) {

@@ -2,17 +2,18 @@
 //!
 //! - [`Method::Explicit`]: Dormand-Prince 5(4) with FSAL, PI step size control and its 4th-order
 //!   dense output, whose mid-step defect also checks each step (robust at kinks of `f`).
-//! - [`Method::Implicit`]: RODAS4, an L-stable, stiffly accurate Rosenbrock method of order 4(3)
-//!   with the analytic Jacobian (one LU per step; Jacobian and `df/dt` reused after a rejected
-//!   step) and a 3rd-order dense output, checked by its filtered mid-step defect.
-//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, RODAS4 while it is (the rule is
+//! - [`Method::Implicit`]: Rodas5P, an L-stable, stiffly accurate Rosenbrock method of order
+//!   5(4) with the analytic Jacobian (one inverse of the iteration matrix per step; Jacobian and
+//!   `df/dt` reused after a rejected step) and a 4th-order dense output, checked by its filtered
+//!   mid-step defect.
+//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, Rodas5P while it is (the rule is
 //!   documented on [`Integrator`]).
 //!
 //! `rtol`/`atol` aim at the global error (see [`Settings`]). Everything lives on the stack: no
 //! allocation per step (tests/solver_alloc.rs counts them).
 
 mod dopri5;
-mod rodas4;
+mod rodas5p;
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -29,7 +30,7 @@ pub enum Method {
     Auto,
     /// Dormand-Prince 5(4).
     Explicit,
-    /// RODAS4: L-stable Rosenbrock method of order 4 with the analytic Jacobian.
+    /// Rodas5P: L-stable Rosenbrock method of order 5 with the analytic Jacobian.
     Implicit,
 }
 
@@ -42,7 +43,7 @@ impl Method {
         match self {
             Method::Auto => "auto",
             Method::Explicit => "dopri5",
-            Method::Implicit => "rodas4",
+            Method::Implicit => "rodas5p",
         }
     }
 
@@ -52,7 +53,7 @@ impl Method {
             Method::Auto => "explicit, switching to implicit while the problem is stiff",
             Method::Explicit => "Dormand-Prince 5(4), adaptive, explicit",
             Method::Implicit => {
-                "RODAS4, L-stable Rosenbrock method of order 4 using the analytic Jacobian"
+                "Rodas5P, L-stable Rosenbrock method of order 5 using the analytic Jacobian"
             }
         }
     }
@@ -171,7 +172,7 @@ impl<const N: usize> Dense<N> {
         let s = (t - self.t0) / self.h;
         match self.kind {
             Active::Explicit => dopri5::eval(&self.c, s),
-            Active::Implicit => rodas4::eval(&self.c, s),
+            Active::Implicit => rodas5p::eval(&self.c, s),
         }
     }
 }
@@ -212,10 +213,10 @@ const FAC_MAX: f64 = 10.0;
 /// After a rejected trial whose stages crossed a kink of `f` (where `f` is continuous but its
 /// derivative jumps, LuGre's `|v|`), both methods shrink the step as `err^(-1/2)`: the local
 /// error of such a trial is of order `h^2` whatever the method's order, and the usual
-/// `err^(-1/5)` or `err^(-1/4)` shrinks too little, so that a crossing took up to five
+/// `err^(-1/5)` shrinks too little, so that a crossing took up to five
 /// rejections in a row, each shrinking by only 10 to 20%.
 const KINK_EXPO: f64 = 0.5;
-// RODAS: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
+// Rodas5P: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
 const R_FAC_MIN: f64 = 1.0 / 6.0;
 const R_FAC_MAX: f64 = 5.0;
 
@@ -258,9 +259,9 @@ const H_LIMIT: f64 = 1e100;
 /// code does with NSTIFF). When that exceeds 2.8 (the stability boundary is about 3.3 in the
 /// left half plane, and a step held at it by the controller gives estimates of 2.9 to 3.3: the
 /// step is limited by stability, not accuracy) on 15 tested steps without 6 consecutive tested
-/// steps below it in between, it switches to RODAS4. While on RODAS4 it estimates
+/// steps below it in between, it switches to Rodas5P. While on Rodas5P it estimates
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
-/// when the step RODAS4 proposes satisfies `h rho < 2` on 10 consecutive accepted steps (an
+/// when the step Rodas5P proposes satisfies `h rho < 2` on 10 consecutive accepted steps (an
 /// explicit step of that size would be stable), it switches back to DOPRI5.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator<const N: usize> {
@@ -626,7 +627,7 @@ impl<const N: usize> Integrator<N> {
         }
     }
 
-    /// One RODAS4 attempt; `Ok(true)` if accepted.
+    /// One Rodas5P attempt; `Ok(true)` if accepted.
     fn step_implicit<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -656,14 +657,14 @@ impl<const N: usize> Integrator<N> {
                 return Err(self.fail(SolverError::NonFinite { t: self.tn }));
             }
         }
-        let lu = rodas4::factor(&self.jac.jac, h);
+        let lu = rodas5p::factor(&self.jac.jac, h);
         self.stats.lu_decompositions += 1;
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
         };
-        let k = 1.0 / rodas4::LOCAL_TOL_FRACTION;
+        let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
         let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-        let tr = rodas4::trial(
+        let tr = rodas5p::trial(
             sys,
             self.tn,
             &self.xn,
@@ -679,12 +680,12 @@ impl<const N: usize> Integrator<N> {
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac = (err.sqrt().sqrt() / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        let fac = (err.powf(rodas5p::ERR_EXPO) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
             self.h = if tr.smooth {
                 h / fac
             } else {
-                // Across a kink the error is of order h^2, not h^4: shrink for that.
+                // Across a kink the error is of order h^2, not h^5: shrink for that.
                 h * (SAFE * err.powf(-KINK_EXPO)).max(1.0 / R_FAC_MAX)
             };
             self.stats.rejected_steps += 1;
@@ -698,7 +699,7 @@ impl<const N: usize> Integrator<N> {
         }
         let mut fac = fac;
         if !self.first_step {
-            let pred = (self.h_old / h) * (err * err / self.err_old).sqrt().sqrt() / SAFE;
+            let pred = (self.h_old / h) * (err * err / self.err_old).powf(rodas5p::ERR_EXPO) / SAFE;
             fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
         }
         let mut h_new = h / fac;

@@ -1,8 +1,15 @@
-//! RODAS4 (Hairer, Wanner: Solving ODE II, Sect. IV.7, code RODAS with METH = 1): a six-stage
-//! Rosenbrock method of order 4 with an embedded order-3 solution, L-stable and stiffly accurate,
-//! with a 3rd-order dense output. One LU of `I/(gamma h) - J` per step, no Newton iteration: the
-//! right choice for a handful of states. Written in the `U_i` variables of Hairer's code:
-//! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`.
+//! Rodas5P (Steinebach 2023, "Construction of Rosenbrock-Wanner method Rodas5P and numerical
+//! benchmarks within the Julia Differential Equations package", BIT Numer. Math. 63:27): an
+//! eight-stage Rosenbrock method of order 5 with an embedded order-4 solution, L-stable and
+//! stiffly accurate, with a 4th-order dense output. One inverse of `I/(gamma h) - J` per step,
+//! no Newton iteration: the right choice for a handful of states. Written in the `U_i`
+//! variables of Hairer's RODAS code (Solving ODE II, Sect. IV.7):
+//! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`,
+//! the last increment `U_8` being the difference of the order-5 and order-4 solutions.
+//!
+//! Against RODAS4 (order 4(3), six stages) it takes about half the steps on the stages' lightly
+//! damped oscillations at the same or smaller global error (System beta, stiff friction, rtol
+//! 1e-6: 1263 steps instead of 3009), for a third more work per step.
 //!
 //! The embedded estimate assumes a smooth `f` and controls the end point only; across a kink
 //! (LuGre's `|v|` at `v = 0`) both it and the dense output between the end points can be off by
@@ -17,53 +24,98 @@ use nalgebra::{SMatrix, SVector};
 use super::{err_norm, finite, weights};
 use crate::ode::OdeSystem;
 
-const GAMMA: f64 = 0.25;
-const C2: f64 = 0.386;
-const C3: f64 = 0.21;
-const C4: f64 = 0.63;
-const D1: f64 = 0.25;
-const D2: f64 = -0.1043;
-const D3: f64 = 0.1035;
-const D4: f64 = -0.362_000_000_000_002_3e-1;
-const A21: f64 = 0.1544e1;
-const A31: f64 = 0.946_678_528_081_582_6;
-const A32: f64 = 0.255_701_169_898_328_4;
-const A41: f64 = 0.331_482_518_706_852_1e1;
-const A42: f64 = 0.289_612_401_597_220_1e1;
-const A43: f64 = 0.998_641_913_997_781_7;
-const A51: f64 = 0.122_122_450_922_664_1e1;
-const A52: f64 = 0.601_913_448_128_862_9e1;
-const A53: f64 = 0.125_370_833_293_208_7e2;
-const A54: f64 = -0.687_886_036_105_895;
-const C21: f64 = -0.56688e1;
-const C31: f64 = -0.243_009_335_683_387_5e1;
-const C32: f64 = -0.206_359_915_709_191_5;
-const C41: f64 = -0.107_352_905_815_137_5;
-const C42: f64 = -0.959_456_225_102_335_5e1;
-const C43: f64 = -0.204_702_861_480_961_6e2;
-const C51: f64 = 0.749_644_331_396_764_7e1;
-const C52: f64 = -0.102_468_043_146_435_2e2;
-const C53: f64 = -0.339_999_035_281_990_5e2;
-const C54: f64 = 0.117_089_089_320_616e2;
-const C61: f64 = 0.808_324_679_592_152_2e1;
-const C62: f64 = -0.798_113_298_806_489_3e1;
-const C63: f64 = -0.315_215_943_287_437_1e2;
-const C64: f64 = 0.163_193_054_312_313_6e2;
-const C65: f64 = -0.605_881_823_883_405_4e1;
-const DD21: f64 = 0.101_262_350_834_458_6e2;
-const DD22: f64 = -0.748_799_587_761_016_7e1;
-const DD23: f64 = -0.348_009_186_155_574_7e2;
-const DD24: f64 = -0.799_277_170_756_882_3e1;
-const DD25: f64 = 0.102_513_772_329_566_2e1;
-const DD31: f64 = -0.676_280_339_280_125_3;
-const DD32: f64 = 0.608_771_465_168_001_5e1;
-const DD33: f64 = 0.164_308_432_089_247_8e2;
-const DD34: f64 = 0.247_672_251_141_838_6e2;
-const DD35: f64 = -0.659_438_912_571_687_2e1;
+/// The error estimate `U_8` is of order `h^5`: the step size controller's exponent.
+pub(super) const ERR_EXPO: f64 = 0.2;
+pub(super) const GAMMA: f64 = 0.211_937_563_194_290_14;
+const C2: f64 = 0.635_812_689_582_870_4;
+const C3: f64 = 0.409_579_839_339_753_5;
+const C4: f64 = 0.976_930_672_506_071_6;
+const C5: f64 = 0.428_840_360_955_866_4;
+const D1: f64 = 0.211_937_563_194_290_14;
+const D2: f64 = -0.423_875_126_388_580_27;
+const D3: f64 = -0.338_462_712_623_592_4;
+const D4: f64 = 1.804_645_287_288_273_4;
+const D5: f64 = 2.325_825_639_765_069;
+const A21: f64 = 3.0;
+const A31: f64 = 2.849_394_379_747_939;
+const A32: f64 = 0.458_422_422_044_639_23;
+const A41: f64 = -6.954_028_509_809_101;
+const A42: f64 = 2.489_845_061_869_568;
+const A43: f64 = -10.358_996_098_473_584;
+const A51: f64 = 2.802_998_627_562_896_4;
+const A52: f64 = 0.507_246_473_622_820_6;
+const A53: f64 = -0.398_831_254_177_052_4;
+const A54: f64 = -0.047_211_872_304_046_41;
+const A61: f64 = -7.502_846_399_306_121;
+const A62: f64 = 2.561_846_144_803_919;
+const A63: f64 = -11.627_539_656_261_098;
+const A64: f64 = -0.182_687_676_599_422_56;
+const A65: f64 = 0.030_198_172_008_377_946;
+const C21: f64 = -14.155_112_264_123_755;
+const C31: f64 = -17.972_960_358_859_52;
+const C32: f64 = -2.859_693_295_451_294;
+const C41: f64 = 147.121_502_757_117_16;
+const C42: f64 = -1.412_214_027_182_13;
+const C43: f64 = 71.689_402_513_023_58;
+const C51: f64 = 165.435_170_248_716_76;
+const C52: f64 = -0.459_282_345_649_112_6;
+const C53: f64 = 42.909_383_369_586_03;
+const C54: f64 = -5.961_986_721_573_306;
+const C61: f64 = 24.854_864_614_690_072;
+const C62: f64 = -3.000_922_700_283_218_6;
+const C63: f64 = 47.493_111_002_076_8;
+const C64: f64 = 5.581_419_782_155_812_5;
+const C65: f64 = -0.661_069_182_524_947_1;
+const C71: f64 = 30.912_732_140_285_99;
+const C72: f64 = -3.120_824_334_993_797_4;
+const C73: f64 = 77.799_546_460_708_92;
+const C74: f64 = 34.286_460_282_947_83;
+const C75: f64 = -19.097_331_116_725_623;
+const C76: f64 = -28.087_943_162_872_662;
+const C81: f64 = 37.802_771_233_905_63;
+const C82: f64 = -3.257_196_902_907_227_6;
+const C83: f64 = 112.269_188_494_963_27;
+const C84: f64 = 66.934_723_124_404_7;
+const C85: f64 = -40.066_189_370_910_02;
+const C86: f64 = -54.667_802_628_779_68;
+const C87: f64 = -9.488_616_523_096_27;
+// Dense output: c_{k+2} = sum_i H[k][i] U_i.
+const H: [[f64; 8]; 3] = [
+    [
+        25.948_786_856_663_858,
+        -2.557_972_484_584_623_5,
+        10.433_815_404_888_879,
+        -2.367_925_102_268_520_4,
+        0.524_948_541_321_073,
+        1.124_108_831_045_040_4,
+        0.427_287_619_443_187_4,
+        -0.172_022_210_701_554_93,
+    ],
+    [
+        -9.915_688_506_951_71,
+        -0.968_994_459_411_515_4,
+        3.043_803_724_297_845_3,
+        -24.495_224_566_215_796,
+        20.176_138_334_709_044,
+        15.980_663_614_246_51,
+        -6.789_040_303_419_874,
+        -6.710_236_069_923_372,
+    ],
+    [
+        11.419_903_575_922_262,
+        2.887_964_514_613_699_4,
+        72.921_379_959_960_29,
+        80.125_118_346_226_43,
+        -52.072_871_366_152_654,
+        -59.789_936_252_667_29,
+        -0.155_826_842_827_519_13,
+        4.883_087_185_713_722,
+    ],
+];
 
-/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it up to seven
-/// times; for a handful of states a product with the explicit inverse (independent dot
-/// products) is several times faster than two triangular solves (a chain of dependent
+/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it eight
+/// times (nine at a kink); for a handful of states a product with the explicit inverse
+/// (independent dot products) is several times faster than two triangular solves (a chain of dependent
 /// operations), and as accurate for these well-conditioned matrices (the diagonal dominates as
 /// `h` shrinks).
 #[derive(Clone, Copy)]
@@ -159,17 +211,17 @@ pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
     /// Dense output coefficients, see [`eval`].
     pub dense: [SVector<f64, N>; 5],
-    /// Weighted RMS of the difference between the order-4 and order-3 solutions, or of the
+    /// Weighted RMS of the difference between the order-5 and order-4 solutions, or of the
     /// weighted filtered defect if larger.
     pub err: f64,
-    /// Right-hand side calls made: 5, or 6 with the mid-step defect.
+    /// Right-hand side calls made: 7, or 8 with the mid-step defect.
     pub rhs_calls: u64,
     /// Whether every stage lay in the smooth piece of the start point (no kink crossed).
     pub smooth: bool,
 }
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
-/// factored iteration matrix for this `h`. Five right-hand side calls, six when the stages
+/// factored iteration matrix for this `h`. Seven right-hand side calls, eight when the stages
 /// cross a kink.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
@@ -197,26 +249,38 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     let u3 = lu.solve(&(f + f_t * (h * D3) + (u1 * C31 + u2 * C32) * hi));
     let f = stage(t + C4 * h, &(x + u1 * A41 + u2 * A42 + u3 * A43));
     let u4 = lu.solve(&(f + f_t * (h * D4) + (u1 * C41 + u2 * C42 + u3 * C43) * hi));
-    let x5 = x + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54;
-    let f = stage(t + h, &x5);
-    let u5 = lu.solve(&(f + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * hi));
-    let x6 = x5 + u5;
+    let f = stage(t + C5 * h, &(x + u1 * A51 + u2 * A52 + u3 * A53 + u4 * A54));
+    let u5 = lu.solve(&(f + f_t * (h * D5) + (u1 * C51 + u2 * C52 + u3 * C53 + u4 * C54) * hi));
+    let x6 = x + u1 * A61 + u2 * A62 + u3 * A63 + u4 * A64 + u5 * A65;
     let f = stage(t + h, &x6);
-    let e = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
-    let x1 = x6 + e;
+    let u6 = lu.solve(&(f + (u1 * C61 + u2 * C62 + u3 * C63 + u4 * C64 + u5 * C65) * hi));
+    let x7 = x6 + u6;
+    let f = stage(t + h, &x7);
+    let u7 =
+        lu.solve(&(f + (u1 * C71 + u2 * C72 + u3 * C73 + u4 * C74 + u5 * C75 + u6 * C76) * hi));
+    let x8 = x7 + u7;
+    let f = stage(t + h, &x8);
+    let e = lu.solve(
+        &(f + (u1 * C81 + u2 * C82 + u3 * C83 + u4 * C84 + u5 * C85 + u6 * C86 + u7 * C87) * hi),
+    );
+    let x1 = x8 + e;
     smooth &= sys.piece(t + h, &x1) == piece;
-    let c2 = u1 * DD21 + u2 * DD22 + u3 * DD23 + u4 * DD24 + u5 * DD25;
-    let c3 = u1 * DD31 + u2 * DD32 + u3 * DD33 + u4 * DD34 + u5 * DD35;
+    let us = [u1, u2, u3, u4, u5, u6, u7, e];
+    let d = |k: usize| {
+        us.iter()
+            .zip(H[k].iter())
+            .fold(SVector::<f64, N>::zeros(), |acc, (u, c)| acc + u * *c)
+    };
+    let dense = [*x, x1, d(0), d(1), d(2)];
     let w = weights(x, &x1, rtol, atol);
     let mut ok = finite(&x1);
     let mut err = err_norm(&e, &w);
-    let mut rhs_calls = 5;
+    let mut rhs_calls = 7;
     if !smooth {
-        // At s = 1/2: u = (c0 + c1 + (c2 + c3/2)/2) / 2 and h u' = c1 - c0 + c3/4.
-        let u_mid = (x + x1 + (c2 + c3 * 0.5) * 0.5) * 0.5;
+        let u_mid = eval(&dense, 0.5);
         let f_mid = sys.rhs(t + 0.5 * h, &u_mid);
         rhs_calls += 1;
-        let defect = f_mid * h - (x1 - x + c3 * 0.25);
+        let defect = f_mid * h - slope(&dense, 0.5);
         let filtered = lu.solve(&defect) * (hi / GAMMA);
         ok &= finite(&filtered);
         err = err.max(err_norm(&filtered, &w) / DEFECT_WEIGHT);
@@ -226,19 +290,26 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     }
     Trial {
         x1,
-        dense: [*x, x1, c2, c3, SVector::zeros()],
+        dense,
         err,
         rhs_calls,
         smooth,
     }
 }
 
-/// Dense output over a step from `t0`: `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s c3))`;
-/// `c4` is unused.
+/// Dense output over a step from `t0`:
+/// `x(t0 + s h) = c0 (1-s) + s (c1 + (1-s) (c2 + s (c3 + s c4)))`.
 #[inline]
 pub(super) fn eval<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
     let s1 = 1.0 - s;
-    c[0] * s1 + (c[1] + (c[2] + c[3] * s) * s1) * s
+    c[0] * s1 + (c[1] + (c[2] + (c[3] + c[4] * s) * s) * s1) * s
+}
+
+/// `h dx/dt` of the dense output at `s`.
+fn slope<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
+    let q = c[2] + (c[3] + c[4] * s) * s;
+    let dq = c[3] + c[4] * (2.0 * s);
+    c[1] - c[0] + q * (1.0 - 2.0 * s) + dq * (s * (1.0 - s))
 }
 
 #[cfg(test)]
@@ -259,17 +330,18 @@ mod tests {
     #[test]
     fn inverse_of_the_iteration_matrix() {
         let h = 0.25;
-        // 1/(gamma h) = 16 on the diagonal: J[0][0] = 16 leaves a zero pivot, J[1][1] = 16 too.
+        let d = 1.0 / (GAMMA * h);
+        // d = 1/(gamma h) on the diagonal: J[0][0] = d leaves a zero pivot, J[1][1] = d too.
         #[rustfmt::skip]
         let j = SMatrix::<f64, 4, 4>::from_row_slice(&[
-            16.0, 3.0, -1.0, 0.5,
-            2.0, 16.0, 4.0, -2.0,
+            d, 3.0, -1.0, 0.5,
+            2.0, d, 4.0, -2.0,
             -7.0, 1.0, 2.0, 9.0,
             0.1, -5.0, 3.0, 1.0,
         ]);
         check(j, h);
         let j6 = SMatrix::<f64, 6, 6>::from_fn(|i, k| {
-            ((i * 7 + k * 3) % 11) as f64 - 5.0 + if i == k { 16.0 } else { 0.0 }
+            ((i * 7 + k * 3) % 11) as f64 - 5.0 + if i == k { d } else { 0.0 }
         });
         check(j6, h);
         check(SMatrix::<f64, 1, 1>::new(-3.0), 1e-3);
@@ -278,8 +350,9 @@ mod tests {
     #[test]
     fn singular_or_non_finite_iteration_matrix_is_refused() {
         // J = I/(gamma h): the iteration matrix is zero.
-        let j = SMatrix::<f64, 2, 2>::identity() * 16.0;
-        assert!(factor(&j, 0.25).is_none());
+        let h = 0.25;
+        let j = SMatrix::<f64, 2, 2>::identity() * (1.0 / (GAMMA * h));
+        assert!(factor(&j, h).is_none());
         let mut j = SMatrix::<f64, 2, 2>::zeros();
         j[(0, 1)] = f64::NAN;
         assert!(factor(&j, 0.25).is_none());
