@@ -357,4 +357,21 @@ mod tests {
         j[(0, 1)] = f64::NAN;
         assert!(factor(&j, 0.25).is_none());
     }
+
+    /// The mid-step defect's `h u'` is the derivative of the dense output (central differences).
+    #[test]
+    fn slope_is_the_derivative_of_the_dense_output() {
+        let c: [SVector<f64, 2>; 5] = std::array::from_fn(|k| {
+            SVector::<f64, 2>::new(0.3 + k as f64 * 1.7, -2.0 + (k * k) as f64 * 0.45)
+        });
+        for s in [0.0, 0.25, 0.5, 0.8, 1.0] {
+            let d = 1e-5;
+            let fd = (eval(&c, s + d) - eval(&c, s - d)) / (2.0 * d);
+            let err = (slope(&c, s) - fd).amax();
+            assert!(err < 1e-8, "s = {s}: {err:e}");
+        }
+        // Ends: the dense output interpolates the step's two points.
+        assert_eq!(eval(&c, 0.0), c[0]);
+        assert!((eval(&c, 1.0) - c[1]).amax() < 1e-15);
+    }
 }
