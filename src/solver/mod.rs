@@ -213,8 +213,8 @@ const FAC_MAX: f64 = 10.0;
 /// After a rejected trial whose stages crossed a kink of `f` (where `f` is continuous but its
 /// derivative jumps, LuGre's `|v|`), both methods shrink the step as `err^(-1/2)`: the local
 /// error of such a trial is of order `h^2` whatever the method's order, and the usual
-/// `err^(-1/5)` shrinks too little, so that a crossing took up to five
-/// rejections in a row, each shrinking by only 10 to 20%.
+/// `err^(-1/5)` of both shrinks too little, so that a crossing took up to five rejections in a
+/// row, each shrinking by only 10 to 20%.
 const KINK_EXPO: f64 = 0.5;
 // Rodas5P: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
 const R_FAC_MIN: f64 = 1.0 / 6.0;
