@@ -26,7 +26,7 @@ use crate::ode::OdeSystem;
 
 /// The error estimate `U_8` is of order `h^5`: the step size controller's exponent.
 pub(super) const ERR_EXPO: f64 = 0.2;
-pub(super) const GAMMA: f64 = 0.211_937_563_194_290_14;
+const GAMMA: f64 = 0.211_937_563_194_290_14;
 const C2: f64 = 0.635_812_689_582_870_4;
 const C3: f64 = 0.409_579_839_339_753_5;
 const C4: f64 = 0.976_930_672_506_071_6;
