@@ -177,7 +177,8 @@ def test_gains_retuned_between_steps(system, instance_factory):
     s2 = stage2.integrate(1.0, 2.0, s1.y[:, -1], t_eval=t[t >= 1.0 - 1e-12])
     xs_ref = np.vstack([s1.y.T, s2.y.T[1:]])
     err = scaled_error(system, as_result(system, t, xs), as_result(system, t, xs_ref))
-    # The new gains act from t = 1 s on, bumplessly (the integral state is kept): same bound as
+    # The new gains act from t = 1 s on with the state kept (e_int, so the integral force steps
+    # with k_i, as in the reference continued from the same state): same bound as
     # the default run. With the old gains kept, the error would be of the order of the
     # tracking error itself (> 1e-2 nominal).
     assert max(err.values()) < 5e-5, err
