@@ -8,12 +8,21 @@
 //!     --t-end 4 --window 0.5 --threads 2 --out map.csv
 //! cargo run --release --example sweep -- --system beta --set k_p=6.5e5 --set k_d=20 --measure
 //! cargo run --release --example sweep -- --scaling 100   # 100x100 beta map on 1 and 2 threads
+//! cargo run --release --example sweep -- --system beta --until-certain \
+//!     --map k_i:1e4:1e7:200:log --map k_p:1e3:1e6:200:log --set k_d=200 --out verdicts.csv
+//! cargo run --release --example sweep -- --verdict-bench 200   # that map timed on 2 threads
 //! ```
+//!
+//! `--until-certain` runs each cell until its verdict is certain (`sweep::decide`, no fixed
+//! horizon) and writes `sweep::write_verdict_csv`'s columns.
 
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
 use motion_stage::solver::Method;
-use motion_stage::sweep::{measure, sweep, write_csv, Axis, SimSettings};
+use motion_stage::sweep::{
+    agreement, measure, sweep, sweep_verdicts, write_csv, write_verdict_csv, Axis, SimSettings,
+    Verdict, VerdictSettings,
+};
 use std::process::exit;
 use std::time::Instant;
 
@@ -37,6 +46,9 @@ fn main() {
     let mut out: Option<String> = None;
     let mut single = false;
     let mut scaling: Option<usize> = None;
+    let mut until_certain = false;
+    let mut verdict_bench: Option<usize> = None;
+    let mut vs = VerdictSettings::default();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -79,6 +91,23 @@ fn main() {
             "--out" => out = args.next(),
             "--measure" => single = true,
             "--scaling" => scaling = Some(num("--scaling", args.next()) as usize),
+            "--until-certain" => until_certain = true,
+            "--verdict-bench" => verdict_bench = Some(num("--verdict-bench", args.next()) as usize),
+            "--settle-ratio" => {
+                vs.settle_ratio = num("--settle-ratio", args.next());
+                vs.t_max = vs.horizon();
+            }
+            "--verdict-window" => vs.window = num("--verdict-window", args.next()),
+            "--span" => vs.span = num("--span", args.next()),
+            "--t-ref" => {
+                vs.t_ref = num("--t-ref", args.next());
+                vs.t_max = vs.horizon();
+            }
+            "--t-sustain" => vs.t_sustain = num("--t-sustain", args.next()),
+            "--sustain-rate" => {
+                vs.sustain_rate = num("--sustain-rate", args.next());
+                vs.t_max = vs.horizon();
+            }
             other => fail(&format!("unknown argument '{other}'")),
         }
     }
@@ -129,6 +158,51 @@ fn main() {
         return;
     }
 
+    // The verdict mode shares the integrator settings given on the command line.
+    vs.sample_dt = s.sample_dt;
+    vs.rtol = s.rtol;
+    vs.max_step = s.max_step;
+    vs.method = s.method;
+
+    if let Some(n) = verdict_bench {
+        let a = Axis::log("k_i", 1e4, 1e7, n);
+        let b = Axis::log("k_p", 1e3, 1e6, n);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(if threads == 0 { 2 } else { threads })
+            .build()
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        let t0 = Instant::now();
+        let c0 = cpu_seconds();
+        let cells = pool
+            .install(|| sweep_verdicts(System::Beta, &params, &a, &b, &vs))
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        let dt = t0.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - c0;
+        let decided: Vec<_> = cells.iter().filter_map(|c| c.decision).collect();
+        let sim: f64 = decided.iter().map(|d| d.t_decided).sum();
+        let count = |v: Verdict| decided.iter().filter(|d| d.verdict == v).count();
+        let (share, compared) = agreement(&cells, n);
+        println!(
+            "{n}x{n} beta verdict map (k_i-k_p, k_d = {}), {} thread(s): {dt:.1} s wall, \
+             {:.2} ms wall and {:.2} ms CPU per cell, CPU/wall {:.2}; simulated {:.2} s per cell \
+             on average (longest {:.1} s); decays {}, persists {}, grows {}, uncertain {}; \
+             agreement {:.2} % of {compared} cells outside the one-cell band",
+            params.k_d,
+            pool.current_num_threads(),
+            dt * 1e3 / cells.len() as f64,
+            cpu * 1e3 / cells.len() as f64,
+            cpu / dt,
+            sim / decided.len() as f64,
+            decided.iter().fold(0.0f64, |m, d| m.max(d.t_decided)),
+            count(Verdict::Decays),
+            count(Verdict::Persists),
+            count(Verdict::Grows),
+            decided.iter().filter(|d| !d.certain).count(),
+            share * 100.0
+        );
+        return;
+    }
+
     if axes.len() != 2 {
         fail("give two --map axes (or --measure, or --scaling N)");
     }
@@ -137,6 +211,26 @@ fn main() {
         .build()
         .unwrap_or_else(|e| fail(&e.to_string()));
     let t0 = Instant::now();
+    if until_certain {
+        let cells = pool
+            .install(|| sweep_verdicts(system, &params, &axes[0], &axes[1], &vs))
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        eprintln!(
+            "sweep: {} cells until certain in {:.2} s; agreement with lambda_max {:.2} % \
+             outside the one-cell band",
+            cells.len(),
+            t0.elapsed().as_secs_f64(),
+            agreement(&cells, axes[1].values.len()).0 * 100.0
+        );
+        let res = match &out {
+            Some(path) => std::fs::File::create(path).and_then(|f| {
+                write_verdict_csv(std::io::BufWriter::new(f), &axes[0], &axes[1], &cells)
+            }),
+            None => write_verdict_csv(std::io::stdout().lock(), &axes[0], &axes[1], &cells),
+        };
+        res.unwrap_or_else(|e| fail(&format!("cannot write output: {e}")));
+        return;
+    }
     let cells = pool.install(|| sweep(system, &params, &axes[0], &axes[1], &s));
     eprintln!(
         "sweep: {} cells in {:.2} s ({:.2} ms per cell)",

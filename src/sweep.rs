@@ -303,6 +303,360 @@ pub fn simulate(
     Ok(h)
 }
 
+/// When a run's verdict counts as certain, for [`decide`] and [`sweep_verdicts`]: no fixed
+/// horizon; each run goes on until it has settled, or until its envelope has stopped decaying.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VerdictSettings {
+    /// Length of one measurement window [s]; the peak-to-peak of `e` is taken per window.
+    pub window: f64,
+    /// Sampling interval inside the windows [s].
+    pub sample_dt: f64,
+    pub method: Method,
+    pub rtol: f64,
+    /// Largest internal step of the integrator [s].
+    pub max_step: f64,
+    /// Settled: a window's peak-to-peak is below this fraction of the first window's.
+    pub settle_ratio: f64,
+    /// The envelope (largest window peak-to-peak over `span`) is first taken at this time [s],
+    /// after the start transient.
+    pub t_ref: f64,
+    /// Span of the envelope [s].
+    pub span: f64,
+    /// Sustained: the envelope decays at less than this rate [1/s] over the last `t_sustain`.
+    pub sustain_rate: f64,
+    /// Time over which the envelope's decay rate is measured [s]; the first verdict of a
+    /// sustained oscillation comes at `t_ref + t_sustain`.
+    pub t_sustain: f64,
+    /// A tracking error beyond this magnitude counts as unbounded [m].
+    pub divergence_limit: f64,
+    /// Hard cap of the simulated time [s]; a run decaying at `sustain_rate` or faster has
+    /// settled well before it (see [`VerdictSettings::horizon`]).
+    pub t_max: f64,
+}
+
+impl Default for VerdictSettings {
+    fn default() -> Self {
+        let mut s = Self {
+            window: 0.25,
+            sample_dt: 1e-4,
+            method: Method::Auto,
+            rtol: 1e-6,
+            max_step: 1e-3,
+            settle_ratio: 1e-3,
+            t_ref: 0.5,
+            span: 0.25,
+            sustain_rate: 0.05,
+            t_sustain: 0.5,
+            divergence_limit: 1.0,
+            t_max: 0.0,
+        };
+        s.t_max = s.horizon();
+        s
+    }
+}
+
+impl VerdictSettings {
+    /// The time a run needs to settle when its envelope decays at exactly `sustain_rate` from the
+    /// first window on, plus the observation spans: the slowest decay the rule calls settled.
+    pub fn horizon(&self) -> f64 {
+        self.t_ref + self.span + (1.0 / self.settle_ratio).ln() / self.sustain_rate
+    }
+
+    fn check(&self) -> Result<(), SweepError> {
+        let per_window = (self.window / self.sample_dt).round();
+        let ok = self.window > 0.0
+            && self.sample_dt > 0.0
+            && per_window >= 1.0
+            && self.rtol > 0.0
+            && self.max_step > 0.0
+            && self.settle_ratio > 0.0
+            && self.settle_ratio < 1.0
+            && self.span >= self.window
+            && self.t_ref >= self.span
+            && self.sustain_rate > 0.0
+            && self.t_sustain >= self.span
+            && self.divergence_limit > 0.0
+            && self.t_max.is_finite()
+            && self.t_max >= self.t_ref + self.t_sustain;
+        if ok {
+            Ok(())
+        } else {
+            Err(SweepError::Settings(format!(
+                "need 0 < sample_dt <= window <= span <= t_ref, span <= t_sustain, \
+                 0 < settle_ratio < 1, sustain_rate > 0, rtol > 0, max_step > 0, \
+                 divergence_limit > 0, t_ref + t_sustain <= t_max < inf (got {self:?})"
+            )))
+        }
+    }
+}
+
+/// What [`decide`] found, and when.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    pub verdict: Verdict,
+    /// `false` only when the run hit `t_max` still decaying but not settled.
+    pub certain: bool,
+    /// Simulated time when the verdict was reached [s].
+    pub t_decided: f64,
+    /// Peak-to-peak of `e` over the first window [m].
+    pub start_amplitude: f64,
+    /// Peak-to-peak of `e` over the last window [m] (infinite when the run diverged).
+    pub amplitude: f64,
+    /// Decay rate of the envelope over the last `t_sustain` [1/s] (negative: growing; NaN
+    /// before it was first measured).
+    pub decay_rate: f64,
+}
+
+/// Window-by-window state of [`decide`]'s rule.
+struct Judge {
+    s: VerdictSettings,
+    per_span: usize,
+    per_sustain: usize,
+    /// Peak-to-peak of `e` per window.
+    amps: Vec<f64>,
+    env_ref: f64,
+    decision: Option<Decision>,
+    decay_rate: f64,
+}
+
+impl Judge {
+    fn new(s: VerdictSettings) -> Self {
+        Self {
+            per_span: (s.span / s.window).round().max(1.0) as usize,
+            per_sustain: (s.t_sustain / s.window).round().max(1.0) as usize,
+            s,
+            amps: Vec::new(),
+            env_ref: f64::NAN,
+            decision: None,
+            decay_rate: f64::NAN,
+        }
+    }
+
+    /// Largest window peak-to-peak over the span that ends with window `end` (exclusive).
+    fn envelope(&self, end: usize) -> f64 {
+        let from = end.saturating_sub(self.per_span);
+        self.amps[from..end].iter().fold(0.0, |m, &a| m.max(a))
+    }
+
+    fn decide(&mut self, t: f64, verdict: Verdict, certain: bool) {
+        self.decision = Some(Decision {
+            verdict,
+            certain,
+            t_decided: t,
+            start_amplitude: self.amps.first().copied().unwrap_or(f64::NAN),
+            amplitude: self.amps.last().copied().unwrap_or(f64::NAN),
+            decay_rate: self.decay_rate,
+        });
+    }
+
+    /// Takes the peak-to-peak of the window ending at `t`; returns `true` once decided.
+    fn window_done(&mut self, t: f64, amplitude: f64) -> bool {
+        self.amps.push(amplitude);
+        let s = self.s;
+        if amplitude <= s.settle_ratio * self.amps[0] {
+            self.decide(t, Verdict::Decays, true);
+            return true;
+        }
+        let k = self.amps.len();
+        let eps = 1e-9 * s.window;
+        if self.env_ref.is_nan() {
+            if t + eps >= s.t_ref {
+                self.env_ref = self.envelope(k);
+            }
+        } else if t + eps >= s.t_ref + s.t_sustain {
+            // Decay rate of the envelope over the last t_sustain.
+            let env = self.envelope(k);
+            self.decay_rate = (self.envelope(k - self.per_sustain) / env).ln() / s.t_sustain;
+            if self.decay_rate < s.sustain_rate {
+                let v = if env > 10.0 * self.env_ref {
+                    Verdict::Grows
+                } else {
+                    Verdict::Persists
+                };
+                self.decide(t, v, true);
+                return true;
+            }
+        }
+        if t + eps >= s.t_max {
+            self.decide(t, Verdict::Persists, false);
+            return true;
+        }
+        false
+    }
+}
+
+/// Simulates `system` from the paper's start until its verdict is certain: settled below
+/// `settle_ratio` of the start's peak-to-peak (decays), an oscillation whose envelope has
+/// stopped decaying (persists; grows when it rose tenfold), or `|e|` past `divergence_limit`
+/// (grows).
+pub fn decide(system: System, p: &Params, s: &VerdictSettings) -> Result<Decision, SweepError> {
+    s.check()?;
+    p.validate().map_err(SweepError::Params)?;
+    match system {
+        System::Alpha => Ok(decide_stage(&Alpha::new(*p, Options::default()), s)),
+        System::Beta => Ok(decide_stage(&Beta::new(*p, Options::default()), s)),
+    }
+}
+
+fn decide_stage<const N: usize, S: StageModel<N>>(stage: &S, s: &VerdictSettings) -> Decision {
+    let mut settings = Settings::with_nominals(s.method, s.rtol, &stage.state_nominals());
+    settings.max_step = s.max_step;
+    settings.max_steps = u64::MAX;
+    let mut integ = Integrator::new(settings, 0.0, SVector::<f64, N>::zeros());
+    let per_window = (s.window / s.sample_dt).round() as usize;
+    let mut judge = Judge::new(*s);
+    let e0 = errors(stage, 0.0, &integ.state())[0];
+    let (mut lo, mut hi) = (e0, e0);
+    for window in 0usize.. {
+        let t0 = window as f64 * s.window;
+        for k in 1..=per_window {
+            let t = t0 + k as f64 * s.window / per_window as f64;
+            let e = match integ.integrate_to(stage, t) {
+                Ok(()) => errors(stage, t, &integ.state())[0],
+                Err(_) => f64::NAN,
+            };
+            if !(e.abs() <= s.divergence_limit) {
+                judge.amps.push(f64::INFINITY);
+                judge.decide(t, Verdict::Grows, true);
+                break;
+            }
+            lo = lo.min(e);
+            hi = hi.max(e);
+        }
+        if judge.decision.is_some() || judge.window_done(t0 + s.window, hi - lo) {
+            break;
+        }
+        // The next window starts at this one's last sample.
+        (lo, hi) = (judge_last(&integ, stage), judge_last(&integ, stage));
+    }
+    judge.decision.unwrap_or_else(|| unreachable!())
+}
+
+fn judge_last<const N: usize, S: StageModel<N>>(integ: &Integrator<N>, stage: &S) -> f64 {
+    errors(stage, integ.t(), &integ.state())[0]
+}
+
+/// One cell of a verdict map.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VerdictCell {
+    pub a: f64,
+    pub b: f64,
+    /// `None` for an invalid parameter set.
+    pub decision: Option<Decision>,
+    /// Largest real part at the slipping equilibrium [1/s] (NaN where the analysis has none).
+    pub lambda_max: f64,
+}
+
+/// [`decide`] for every `(a, b)` of the grid (`b` fastest) in parallel in the current rayon pool.
+pub fn sweep_verdicts(
+    system: System,
+    base: &Params,
+    a: &Axis,
+    b: &Axis,
+    s: &VerdictSettings,
+) -> Result<Vec<VerdictCell>, SweepError> {
+    s.check()?;
+    let pairs: Vec<(f64, f64)> = a
+        .values
+        .iter()
+        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
+        .collect();
+    Ok(pairs
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut p = *base;
+            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
+            VerdictCell {
+                a: x,
+                b: y,
+                decision: if named { decide(system, &p, s).ok() } else { None },
+                lambda_max: if named {
+                    linear_stability(system, &p).map_or(f64::NAN, |st| st.lambda_max)
+                } else {
+                    f64::NAN
+                },
+            }
+        })
+        .collect())
+}
+
+/// Writes `<a>,<b>,verdict,certain,t_decided,start_amplitude,amplitude,lambda_max` with a header
+/// line (verdict `invalid` and NaNs for an invalid cell).
+pub fn write_verdict_csv(
+    mut w: impl Write,
+    a: &Axis,
+    b: &Axis,
+    cells: &[VerdictCell],
+) -> io::Result<()> {
+    writeln!(
+        w,
+        "{},{},verdict,certain,t_decided,start_amplitude,amplitude,lambda_max",
+        a.name, b.name
+    )?;
+    for c in cells {
+        let (v, certain, t, a0, amp) = c.decision.map_or(
+            ("invalid", 0, f64::NAN, f64::NAN, f64::NAN),
+            |d| {
+                (
+                    d.verdict.name(),
+                    d.certain as u8,
+                    d.t_decided,
+                    d.start_amplitude,
+                    d.amplitude,
+                )
+            },
+        );
+        writeln!(
+            w,
+            "{:e},{:e},{v},{certain},{t:e},{a0:e},{amp:e},{:e}",
+            c.a, c.b, c.lambda_max
+        )?;
+    }
+    Ok(())
+}
+
+/// Of the cells outside a one-cell band around the analytic boundary (a cell is in the band
+/// when it or one of its 8 neighbours has the other sign of `lambda_max`), the share where the
+/// simulated verdict (decays or not) agrees with the analytic one (`lambda_max < 0`), and how
+/// many cells were compared. Cells without a decision or a `lambda_max` are left out. `nb` is
+/// the length of the `b` axis (`b` varies fastest).
+pub fn agreement(cells: &[VerdictCell], nb: usize) -> (f64, usize) {
+    if nb == 0 || cells.len() % nb != 0 {
+        return (f64::NAN, 0);
+    }
+    let na = cells.len() / nb;
+    let stable = |i: usize, j: usize| -> Option<bool> {
+        let l = cells[i * nb + j].lambda_max;
+        (!l.is_nan()).then_some(l < 0.0)
+    };
+    let (mut agree, mut total) = (0usize, 0usize);
+    for i in 0..na {
+        for j in 0..nb {
+            let (Some(here), Some(d)) = (stable(i, j), cells[i * nb + j].decision) else {
+                continue;
+            };
+            let mut in_band = false;
+            for di in -1i64..=1 {
+                for dj in -1i64..=1 {
+                    let (ii, jj) = (i as i64 + di, j as i64 + dj);
+                    if ii < 0 || jj < 0 || ii >= na as i64 || jj >= nb as i64 {
+                        continue;
+                    }
+                    if stable(ii as usize, jj as usize).is_some_and(|s| s != here) {
+                        in_band = true;
+                    }
+                }
+            }
+            if in_band {
+                continue;
+            }
+            total += 1;
+            agree += usize::from((d.verdict == Verdict::Decays) == here);
+        }
+    }
+    (agree as f64 / total as f64, total)
+}
+
 /// One axis of a map: a parameter name (FMU spelling) and its values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
@@ -434,8 +788,95 @@ mod tests {
         assert!(Axis::parse("k_p:1:2:x:lin").is_err());
     }
 
+    /// Feeds `amp(t)` window by window into the rule; returns the decision.
+    fn judge(amp: impl Fn(f64) -> f64) -> Decision {
+        let s = VerdictSettings::default();
+        let mut j = Judge::new(s);
+        for k in 1.. {
+            let t = k as f64 * s.window;
+            if j.window_done(t, amp(t)) {
+                return j.decision.unwrap();
+            }
+        }
+        unreachable!()
+    }
+
+    #[test]
+    fn rule_waits_for_a_slow_decay_to_settle() {
+        let s = VerdictSettings::default();
+        // Decaying at 0.1 1/s: settles after ln(1e3)/0.1 = 69 s, long after any fixed horizon.
+        let d = judge(|t| 1e-5 * (-0.1 * t).exp());
+        assert_eq!(d.verdict, Verdict::Decays);
+        assert!(d.certain);
+        let want = (1.0 / s.settle_ratio).ln() / 0.1 + s.window;
+        assert!((d.t_decided - want).abs() <= s.window, "{d:?}");
+        // The slowest decay the rule follows still settles before the cap.
+        let d = judge(|t| 1e-5 * (-1.01 * s.sustain_rate * t).exp());
+        assert_eq!(d.verdict, Verdict::Decays, "{d:?}");
+        assert!(d.t_decided <= s.t_max);
+    }
+
+    #[test]
+    fn rule_calls_sustained_and_growing_oscillations_early() {
+        let s = VerdictSettings::default();
+        let first = s.t_ref + s.t_sustain;
+        // A transient that decays into a limit cycle.
+        let d = judge(|t| 2e-6 + 1e-5 * (-20.0 * t).exp());
+        assert_eq!((d.verdict, d.certain), (Verdict::Persists, true), "{d:?}");
+        assert!(d.t_decided <= first + 2.0 * s.window, "{d:?}");
+        // A decay slower than sustain_rate counts as sustained.
+        let d = judge(|t| 1e-5 * (-0.5 * s.sustain_rate * t).exp());
+        assert_eq!(d.verdict, Verdict::Persists, "{d:?}");
+        let d = judge(|t| 1e-9 * (5.0 * t).exp());
+        assert_eq!(d.verdict, Verdict::Grows, "{d:?}");
+        assert!((d.t_decided - first).abs() < 1e-9, "{d:?}");
+    }
+
+    #[test]
+    fn agreement_leaves_out_the_band_and_counts_disagreements() {
+        let d = |v| {
+            Some(Decision {
+                verdict: v,
+                certain: true,
+                t_decided: 1.0,
+                start_amplitude: 1.0,
+                amplitude: 0.0,
+                decay_rate: 0.0,
+            })
+        };
+        // 1 x 6 strip: stable, stable, stable | unstable, unstable, unstable.
+        let mut cells: Vec<VerdictCell> = (0..6)
+            .map(|j| VerdictCell {
+                a: 0.0,
+                b: j as f64,
+                decision: d(if j < 3 {
+                    Verdict::Decays
+                } else {
+                    Verdict::Persists
+                }),
+                lambda_max: if j < 3 { -1.0 } else { 1.0 },
+            })
+            .collect();
+        assert_eq!(agreement(&cells, 6), (1.0, 4));
+        // A wrong verdict inside the band does not count, one outside does.
+        cells[2].decision = d(Verdict::Grows);
+        assert_eq!(agreement(&cells, 6), (1.0, 4));
+        cells[0].decision = d(Verdict::Persists);
+        assert_eq!(agreement(&cells, 6), (0.75, 4));
+    }
+
     #[test]
     fn bad_settings_are_rejected() {
+        let v = VerdictSettings {
+            span: 2.0,
+            ..VerdictSettings::default()
+        };
+        assert!(decide(System::Beta, &Params::default(), &v).is_err());
+        let v = VerdictSettings {
+            t_max: 0.1,
+            ..VerdictSettings::default()
+        };
+        assert!(decide(System::Beta, &Params::default(), &v).is_err());
         let s = SimSettings {
             window: 3.0,
             ..SimSettings::default()
