@@ -24,6 +24,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.colors import ListedColormap, LogNorm  # noqa: E402
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "figures"))
@@ -89,7 +90,8 @@ def plain_ticks(ax):
     from matplotlib.ticker import FixedLocator, NullFormatter, ScalarFormatter
 
     for axis, lim in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        ticks = [m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 5) if lim[0] <= m * 10.0 ** e <= lim[1]]
+        ticks = [m * 10.0 ** e for e in range(-3, 4) for m in (1, 2, 5)
+                 if lim[0] * (1 - 1e-9) <= m * 10.0 ** e <= lim[1] * (1 + 1e-9)]
         axis.set_major_locator(FixedLocator(ticks))
         axis.set_major_formatter(ScalarFormatter())
         axis.set_minor_formatter(NullFormatter())
@@ -109,7 +111,7 @@ def fig_pd_region(maps, out):
         a, b, z = m[(D["v_r"], sysname)]
         stable_fill(ax, a, b, z)
         log_axes(ax, "k_p", "k_d")
-        ax.set_title(f"{SYS[sysname]}: stable PD gains ($k_i$ = 0, $v_r$ = 10 mm/s)")
+        ax.set_title(f"{SYS[sysname]}: stable PD gains", fontsize=12)
         ax.text(0.03, 0.95, "shaded: stable, red: $\\lambda_{max}$ = 0", transform=ax.transAxes,
                 va="top", fontsize=8)
     # Eq. (extremeSigma): alpha's k_d bound for sigma_0 -> infinity. Derived from Eq. (routhParam),
@@ -126,48 +128,93 @@ def fig_pd_region(maps, out):
     axes[0].axhline(kd_printed, color="0.5", ls=":", lw=1)
     axes[0].text(2e2, kd_printed * 0.62, f"as printed: $k_d$ = {kd_printed:.1f} N·s/m", fontsize=8,
                  color="0.4")
+    fig.suptitle("$k_i$ = 0, $v_r$ = 10 mm/s", fontsize=10)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "pd_region.png"), dpi=DPI)
     plt.close(fig)
 
 
-def fig_family(maps, out, csvname, pngname, family_label, fmt, red, black=None, systems=("alpha", "beta"),
-               xname="k_p", yname="k_d", title="", xscale=1.0, yscale=1.0, xlab=None, ylab=None):
-    """Boundaries lambda_max = 0 of one map per family value, red for the default."""
-    m, head = read_family(os.path.join(maps, csvname))
-    fams = sorted({k[0] for k in m})
+def _edges_open(ax, x, y, st, z, col):
+    """Dashed where the stable region reaches the edge of the grid: the region is open there (the
+    paper's dash-line edges)."""
+    for line, xs, ys in ((st[:, -1], x, np.full_like(x, y[-1])), (st[:, 0], x, np.full_like(x, y[0])),
+                         (st[-1, :], np.full_like(y, x[-1]), y), (st[0, :], np.full_like(y, x[0]), y)):
+        if line.any():
+            ax.plot(np.where(line, xs, np.nan), np.where(line, ys, np.nan), z, ls="--", color=col, lw=1.6)
+
+
+def _pow10_label(v, _pos=None):
+    """Tick label of log10 value v: 1e4, 3.2e3."""
+    e = math.floor(v + 1e-9)
+    m = 10 ** (v - e)
+    return f"1e{e}" if abs(m - 1) < 1e-6 else f"{m:.2g}e{e}"
+
+
+def fig_family_3d(maps, out, csvname, pngname, family_label, fmt, red, black=None, systems=("alpha", "beta"),
+                  title=""):
+    """The paper's 3D families: one stable k_p-k_d region per family value, stacked along the
+    vertical axis; each filled on its stable side, boundary solid, openings dashed; red the
+    default, black the second marked value. The last panel zooms on beta's small regions."""
+    from mpl_toolkits.mplot3d import Axes3D  # noqa: F401
+    from matplotlib.ticker import FuncFormatter, MultipleLocator
+
+    zoom_csv = csvname.replace(".csv", "_zoom.csv")
+    panels = [(csvname, sysname, SYS[sysname]) for sysname in systems]
+    panels.append((zoom_csv, "beta", f"{SYS['beta']}, zoom"))
+    fig = plt.figure(figsize=(5.6 * len(panels), 5.6))
     cmap = plt.get_cmap("viridis")
-    fig, axes = plt.subplots(1, len(systems), figsize=(5.2 * len(systems), 4.4), squeeze=False)
-    for ax, sysname in zip(axes[0], systems):
-        handles = []
+    handles = {}
+    for n_ax, (name, sysname, ptitle) in enumerate(panels):
+        m, _ = read_family(os.path.join(maps, name))
+        fams = sorted({k[0] for k in m})
+        ax = fig.add_subplot(1, len(panels), n_ax + 1, projection="3d")
         for i, fv in enumerate(fams):
             if (fv, sysname) not in m:
                 continue
             a, b, z = m[(fv, sysname)]
-            zm = np.ma.masked_invalid(z.T)
+            x, y = np.log10(a), np.log10(b)
+            st = z < 0
             if np.isclose(fv, red, rtol=1e-6, atol=0):
                 col, lw = "red", 2.2
             elif black is not None and np.isclose(fv, black, rtol=1e-6, atol=0):
                 col, lw = "black", 2.2
             else:
-                col, lw = cmap(i / max(1, len(fams) - 1)), 1.2
+                col, lw = cmap(0.15 + 0.7 * i / max(1, len(fams) - 1)), 1.4
             lab = fmt(fv)
-            if np.nanmin(zm) < 0 < np.nanmax(zm):
-                ax.contour(a * xscale, b * yscale, zm, levels=[0.0], colors=[col], linewidths=lw,
-                           zorder=2 if lw > 2 else 3)
+            if st.any() and not st.all():
+                ax.contourf(x, y, st.T.astype(float), levels=[0.5, 1.5], zdir="z", offset=i, colors=[col], alpha=0.3)
+                ax.contour(x, y, np.ma.masked_invalid(z.T), levels=[0.0], zdir="z", offset=i, colors=[col],
+                           linewidths=lw)
+                _edges_open(ax, x, y, st, i, col)
+            elif st.all():
+                lab += " (all stable)"
+                ax.contourf(x, y, np.ones_like(z.T), levels=[0.5, 1.5], zdir="z", offset=i, colors=[col], alpha=0.3)
+                _edges_open(ax, x, y, st, i, col)
             else:
-                lab += " (all stable)" if np.nanmax(zm) < 0 else " (no stable gains)"
-            handles.append(plt.Line2D([], [], color=col, lw=lw, label=lab))
-            if np.isclose(fv, red, rtol=1e-6, atol=0):
-                ax.contourf(a * xscale, b * yscale, (zm < 0).astype(float), levels=[0.5, 1.5],
-                            colors=["#fde0dd"])
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(xlab or label(xname))
-        ax.set_ylabel(ylab or label(yname))
-        ax.set_title(f"{SYS[sysname]}{title}", fontsize=10)
-        ax.legend(handles=handles, title=family_label, fontsize=7, title_fontsize=8, loc="lower right")
-    fig.tight_layout()
+                lab += " (none stable)"
+            if n_ax == 0:
+                handles[lab] = plt.Line2D([], [], color=col, lw=lw, label=lab)
+        ax.set_zlim(0, len(fams) - 1)
+        ax.set_zticks(range(len(fams)))
+        ax.set_zticklabels([fmt(v) for v in fams], fontsize=8)
+        ax.set_xlim(x[0], x[-1])
+        ax.set_ylim(y[0], y[-1])
+        span = x[-1] - x[0]
+        step = 1.0 if span > 3 else 0.5
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(MultipleLocator(step))
+            axis.set_major_formatter(FuncFormatter(_pow10_label))
+        ax.tick_params(labelsize=8)
+        ax.set_xlabel("$k_p$ [N/m]", labelpad=6)
+        ax.set_ylabel("$k_d$ [N·s/m]", labelpad=6)
+        ax.set_zlabel(family_label, labelpad=8)
+        ax.view_init(elev=24, azim=-58)
+        ax.set_title(ptitle, fontsize=12)
+    fig.legend(handles=list(handles.values()), title=family_label + "  (filled: stable side; dashed: open edge)",
+               loc="lower center", ncol=len(handles), fontsize=9, title_fontsize=9, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=12)
+    fig.tight_layout(rect=(0, 0.08, 1, 0.97))
     fig.savefig(os.path.join(out, pngname), dpi=DPI)
     plt.close(fig)
 
@@ -205,8 +252,8 @@ def fig_pid_comparison(maps, out):
             ax.set_xlim(a[0], a[-1])
             ax.set_ylim(b[0], b[-1])
             log_axes(ax, "k_i", yname)
-            other = "k_d = 200 N·s/m" if yname == "k_p" else "k_p = 2e4 N/m"
-            ax.set_title(f"{SYS[sysname]} ({other})", fontsize=10)
+            other = "$k_d$ = 200 N·s/m" if yname == "k_p" else "$k_p$ = 2e4 N/m"
+            ax.set_title(f"{SYS[sysname]}, {other}", fontsize=11)
     handles = [plt.Rectangle((0, 0), 1, 1, color=c) for c in ["#ffe44d", "#ff9933", "#4a78c2", "#999999"]]
     fig.legend(handles, ["stable at 10 mm/s and for $|v_r| \\gg v_s$", "unstable at 10 mm/s, stable for $|v_r| \\gg v_s$",
                          "unstable in both", "stable at 10 mm/s only"], loc="lower center", ncol=2, fontsize=8)
@@ -220,8 +267,34 @@ def a_z(v):
     return abs(v) / g
 
 
-def locus_branches(rows, sysname, path):
-    """Eigenvalues / omega_n along one path without lambda_z, ordered into continuous branches."""
+# Mode of an eigenvalue: the group of states with the largest participation factor
+# p_k = |w_k v_k| (left and right eigenvector components, summed over the group's states). The
+# factors do not depend on the units of the states, so absolute coordinates are fine.
+MODE_OF_STATE = {"q_t": "table", "v_t": "table", "q_b": "bearing", "v_b": "bearing", "z": "bristle",
+                 "e_int": "integral"}
+# Colours as in the paper's Fig. locusAlpha: the alpha-like pair in blue and red (here: the table
+# pair blue, the integral mode red), the pair that beta adds in green.
+MODE_COLOR = {"table": "tab:blue", "integral": "tab:red", "bearing": "tab:green", "bristle": "0.5"}
+
+
+def modes_of(jac, states):
+    """Eigenvalues of the Jacobian and the mode name of each (largest participation)."""
+    w, v = np.linalg.eig(jac)
+    left = np.linalg.inv(v)
+    part = np.abs(left.T * v)  # part[k, i] = |w_ik v_ki|
+    part /= part.sum(axis=0, keepdims=True)
+    groups = sorted(set(MODE_OF_STATE[x] for x in states))
+    names = []
+    for i in range(len(w)):
+        score = {g: sum(part[k, i] for k, x in enumerate(states) if MODE_OF_STATE[x] == g) for g in groups}
+        names.append(max(score, key=score.get))
+    return w, names, part[states.index("z")]
+
+
+def locus_branches(rows, jac_rows, sysname, path):
+    """Eigenvalues / omega_n along one path without lambda_z (the bristle mode), ordered into
+    continuous branches, with the mode of every point. The eigenvalues are the crate's (root_locus.csv);
+    each is matched to numpy's eigen-decomposition of the crate's Jacobian for its mode."""
     from scipy.optimize import linear_sum_assignment
 
     pts = defaultdict(list)
@@ -233,60 +306,119 @@ def locus_branches(rows, sysname, path):
         pts[key].append(complex(float(row["re"]), float(row["im"])))
         stable[key] = row["stable"] == "1"
         wn_of[key] = float(row["omega_n"])
+    jac = {}
+    for row in jac_rows:
+        if row["system"] == sysname and row["path"] == path:
+            states = row["states"].split()
+            n = len(states)
+            jac[float(row[path])] = (np.array([float(x) for x in row["jacobian_row_major"].split()]).reshape(n, n),
+                                     states)
     keys = sorted(pts)
-    lz = -a_z(D["v_r"])
-    branches, stab = [], []
+    branches, modes, stab = [], [], []
     for kk in keys:
-        evs = pts[kk]
-        # Leave out lambda_z: the real eigenvalue nearest -a_z(v_r) (the bristle mode).
-        iz = min(range(len(evs)), key=lambda i: abs(evs[i] - lz) + 1e12 * (abs(evs[i].imag) > 1e-9))
-        evs = [e / wn_of[kk] for i, e in enumerate(evs) if i != iz]
+        evs = np.array(pts[kk])
+        w, names, z_part = modes_of(*jac[kk])
+        # Pair the crate's eigenvalues with numpy's (they agree to rounding).
+        cost = np.abs(np.subtract.outer(evs, w))
+        _, perm = linear_sum_assignment(cost)
+        scale = np.max(np.abs(evs))
+        assert np.max(cost[np.arange(len(evs)), perm]) <= 1e-6 * scale, (sysname, path, kk)
+        mode = [names[j] for j in perm]
+        # Leave out lambda_z: the eigenvalue with the largest participation of the bristle state z.
+        iz = int(np.argmax(z_part[perm]))
+        keep = [i for i in range(len(evs)) if i != iz]
+        e = [evs[i] / wn_of[kk] for i in keep]
+        m = [mode[i] for i in keep]
         if branches:
-            cost = np.abs(np.subtract.outer(np.array(branches[-1]), np.array(evs)))
-            _, perm = linear_sum_assignment(cost)
-            evs = [evs[j] for j in perm]
-        branches.append(evs)
+            c = np.abs(np.subtract.outer(np.array(branches[-1]), np.array(e)))
+            _, order = linear_sum_assignment(c)
+            e = [e[j] for j in order]
+            m = [m[j] for j in order]
+        branches.append(e)
+        modes.append(m)
         stab.append(stable[kk])
-    return np.array(keys), np.array(branches), np.array(stab)
+    return np.array(keys), np.array(branches), np.array(modes), np.array(stab)
 
 
-def fig_root_locus(maps, out):
+def locus_crossings(keys, br, modes):
+    """(parameter value, mode, direction) where a branch with Im >= 0 crosses the imaginary axis;
+    the parameter is interpolated in log10 between the two samples."""
+    out = []
+    for j in range(br.shape[1]):
+        x = br[:, j].real
+        for i in range(len(keys) - 1):
+            if np.sign(x[i]) != np.sign(x[i + 1]) and br[i, j].imag >= 0 and br[i + 1, j].imag >= 0:
+                f = x[i] / (x[i] - x[i + 1])
+                k = 10 ** (np.log10(keys[i]) + f * (np.log10(keys[i + 1]) - np.log10(keys[i])))
+                y = br[i, j].imag + f * (br[i + 1, j].imag - br[i, j].imag)
+                out.append((k, modes[i][j] if f < 0.5 else modes[i + 1][j],
+                            "stabilizes" if x[i] > 0 else "destabilizes", y, j))
+    return sorted(out)
+
+
+UNIT = {"k_p": "N/m", "k_d": "N·s/m"}
+
+
+def fig_root_locus(maps, out, numbers):
     with open(os.path.join(maps, "root_locus.csv")) as f:
         rows = list(csv.DictReader(f))
-    colors = plt.get_cmap("tab10")
+    with open(os.path.join(maps, "root_locus_jacobian.csv")) as f:
+        jac_rows = list(csv.DictReader(f))
     for sysname in ["alpha", "beta"]:
-        fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+        fig, axes = plt.subplots(2, 2, figsize=(11, 9))
+        summary = []
         for col, (path, desc) in enumerate([
-            ("k_p", "$k_p$ = 1e3 → 1e7 N/m ($k_d$ = 200 N·s/m)"),
-            ("k_d", "$k_d$ = 1 → 1e4 N·s/m ($k_p$ = 2e4 N/m)"),
+            ("k_p", "$k_p$ 1e3 → 1e7 N/m"),
+            ("k_d", "$k_d$ 1 → 1e4 N·s/m"),
         ]):
-            keys, br, stab = locus_branches(rows, sysname, path)
+            keys, br, modes, stab = locus_branches(rows, jac_rows, sysname, path)
+            cross = locus_crossings(keys, br, modes)
             for zoom, ax in zip([False, True], axes[:, col]):
                 for j in range(br.shape[1]):
-                    c = colors(j)
                     x, y = br[:, j].real, br[:, j].imag
-                    ax.plot(np.where(~stab, x, np.nan), y, ":", color=c, lw=1.6)
-                    ax.plot(np.where(stab, x, np.nan), y, "-", color=c, lw=1.6)
-                    ax.plot(x[0], y[0], "x", color=c, ms=8)
-                    ax.plot(x[-1], y[-1], "+", color=c, ms=10, mew=2)
-                ax.axvline(0, color="k", lw=0.8)
-                ax.set_xlabel("Re($\\lambda$)/$\\omega_n$ [-]")
-                ax.set_ylabel("Im($\\lambda$)/$\\omega_n$ [-]")
+                    # Segments coloured by the mode of their points; dotted where unstable.
+                    segs = np.stack([np.c_[x[:-1], y[:-1]], np.c_[x[1:], y[1:]]], axis=1)
+                    for ok, ls in ((True, "-"), (False, ":")):
+                        sel = stab[:-1] == ok
+                        ax.add_collection(LineCollection(
+                            segs[sel], colors=[MODE_COLOR[modes[i][j]] for i in np.nonzero(sel)[0]],
+                            linestyles=ls, linewidths=1.8))
+                    ax.plot(x[0], y[0], "x", color=MODE_COLOR[modes[0][j]], ms=8, mew=1.5)
+                    ax.plot(x[-1], y[-1], "+", color=MODE_COLOR[modes[-1][j]], ms=11, mew=2)
+                ax.autoscale_view()
+                ax.axvline(0, color="k", lw=0.9)
+                ax.set_xlabel("Re(λ)/$\\omega_n$ [-]")
+                ax.set_ylabel("Im(λ)/$\\omega_n$ [-]")
+                ax.grid(alpha=0.25)
+                for k, mode, how, y, _ in cross:
+                    ax.plot(0, y, "o", mfc="none", mec="k", ms=9, mew=1.4)
                 if zoom:
+                    top = max([2.0] + [1.15 * c[3] for c in cross])
                     ax.set_xlim(-0.3, 0.3)
-                    ax.set_ylim(-2.0, 2.0)
-                    ax.text(0.02, 0.96, "zoom near the imaginary axis (black line: Im.)",
-                            transform=ax.transAxes, va="top", fontsize=8)
+                    ax.set_ylim(-0.1, top)
+                    ax.text(0.005, 0.96 * top, "Im.", fontsize=9)
+                    sym = f"$k_{path[2]}$"
+                    for n_c, (k, mode, how, y, _) in enumerate(cross):
+                        right = n_c % 2 == 0
+                        near = sum(abs(y - c[3]) < 0.08 * top for c in cross[:n_c])
+                        ax.annotate(f"{mode}: {sym} = {k:.3g}", (0, y), xytext=(10 if right else -10, 6 - 16 * near),
+                                    textcoords="offset points", fontsize=9, ha="left" if right else "right",
+                                    bbox=dict(fc="white", ec="none", alpha=0.8, pad=1))
+                    ax.set_title("zoom near the imaginary axis (o: crossings)", fontsize=10)
                 else:
-                    ax.set_title(f"{SYS[sysname]}: locus over {desc}", fontsize=10)
-            # Where the verdict changes along the path.
-            flips = [f"{keys[i + 1]:.3g}" for i in range(len(stab) - 1) if stab[i] != stab[i + 1]]
-            axes[0, col].text(0.02, 0.03, "stability changes at " + (", ".join(flips) if flips else "none"),
-                              transform=axes[0, col].transAxes, fontsize=8)
-        fig.suptitle(f"{SYS[sysname]}: non-dimensional root locus ($\\lambda/\\omega_n$, $\\lambda_z$ left out; "
-                     "$k_i$ = 1e6 N/(m·s), $v_r$ = 10 mm/s); x start, + end, dotted: unstable, solid: stable",
-                     fontsize=9)
-        fig.tight_layout()
+                    ax.set_title(f"{SYS[sysname]}: {desc}", fontsize=11)
+            summary.append((path, cross))
+            numbers[f"root_locus_{sysname}_{path}"] = "; ".join(
+                f"{mode} pair {how} at {path} = {k:.3g} {UNIT[path]}" for k, mode, how, _, _ in cross) or "none"
+        handles = [plt.Line2D([], [], color=MODE_COLOR[m], lw=2, label=f"{m} mode") for m in ("table", "bearing", "integral")
+                   if sysname == "beta" or m != "bearing"]
+        handles += [plt.Line2D([], [], color="k", ls="-", label="stable"), plt.Line2D([], [], color="k", ls=":", label="unstable"),
+                    plt.Line2D([], [], color="k", marker="x", ls="", label="start"),
+                    plt.Line2D([], [], color="k", marker="+", ls="", ms=10, label="end")]
+        fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=9, frameon=False)
+        fig.suptitle(f"{SYS[sysname]}: root locus λ/$\\omega_n$ without $\\lambda_z$ "
+                     "($k_i$ = 1e6 N/(m·s), $v_r$ = 10 mm/s)", fontsize=11)
+        fig.tight_layout(rect=(0, 0.04, 1, 1))
         fig.savefig(os.path.join(out, f"root_locus_{sysname}.png"), dpi=DPI)
         plt.close(fig)
 
@@ -310,8 +442,8 @@ def fig_design_maps(maps, out):
         ax.legend(fontsize=8, loc="lower right")
         plain_ticks(ax)
         fig.colorbar(im, ax=ax, label="$\\lambda_{max}$ [1/s] (clipped at ±50)")
-    axes[0].set_title("System β: $k_{FI}$-$c_{FI}$ design map (default gains)", fontsize=10)
-    axes[1].set_title("System β: $m_t$-$m_b$ design map (default gains)", fontsize=10)
+    axes[0].set_title("System β: $k_{FI}$-$c_{FI}$ (default gains)", fontsize=11)
+    axes[1].set_title("System β: $m_t$-$m_b$ (default gains)", fontsize=11)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "design_maps.png"), dpi=DPI)
     plt.close(fig)
@@ -348,38 +480,83 @@ def fig_mass_evolution(maps, out):
         ax.set_ylabel("$\\mu_b = m_b/m_{b,0}$ [-]")
         plain_ticks(ax)
         ax.legend(handles=handles, title=fam, fontsize=7, title_fontsize=8, loc="upper right")
-    axes[0].set_title("System β: stable $\\mu_t$-$\\mu_b$ region vs $k_i$ (shaded: default)", fontsize=10)
-    axes[1].set_title("System β: stable $\\mu_t$-$\\mu_b$ region vs $\\mu_c$ (shaded: default)", fontsize=10)
+    axes[0].set_title("System β: along $k_i$ (shaded: default)", fontsize=11)
+    axes[1].set_title("System β: along $\\mu_c$ (shaded: default)", fontsize=11)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "mass_evolution.png"), dpi=DPI)
     plt.close(fig)
 
 
-def fig_numerical_validation(maps, out, amp_threshold):
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5))
+def read_verdicts(path):
+    """Verdict CSV of sweep::write_verdict_csv as grids (a, b, verdict, amplitude, t, lambda)."""
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    head = list(rows[0].keys())
+    a = np.unique([float(r[head[0]]) for r in rows])
+    b = np.unique([float(r[head[1]]) for r in rows])
+    shape = (len(a), len(b))
+    verdict = np.array([r["verdict"] for r in rows]).reshape(shape)
+    amp = np.array([float(r["amplitude"]) for r in rows]).reshape(shape)
+    t = np.array([float(r["t_decided"]) for r in rows]).reshape(shape)
+    lam = np.array([float(r["lambda_max"]) for r in rows]).reshape(shape)
+    certain = np.array([r["certain"] == "1" for r in rows]).reshape(shape)
+    return head, a, b, verdict, amp, t, lam, certain
+
+
+def verdict_agreement(verdict, lam):
+    """Share of cells outside a one-cell band around the analytic boundary (a cell is in the band
+    when it or one of its 8 neighbours has the other sign of lambda_max) where "decays" and
+    lambda_max < 0 agree; the number of such cells. Same rule as sweep::agreement."""
+    st = lam < 0
+    band = np.zeros_like(st)
+    pad = np.pad(st, 1, mode="edge")
+    n, m = st.shape
+    for di in (0, 1, 2):
+        for dj in (0, 1, 2):
+            band |= pad[di:di + n, dj:dj + m] != st
+    ok = ~band & ~np.isnan(lam) & (verdict != "invalid")
+    agree = ((verdict == "decays") == st) & ok
+    return agree.sum() / ok.sum(), int(ok.sum()), int((ok & ~agree).sum())
+
+
+def fig_numerical_validation(maps, out, numbers):
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9))
     for row, name in enumerate(["numval_ki_kp.csv", "numval_ki_kd.csv"]):
-        head, a, b, amp, lam = read_sweep(os.path.join(maps, name))
+        head, a, b, verdict, amp, t, lam, certain = read_verdicts(os.path.join(maps, name))
         yname = head[1]
+        share, compared, wrong = verdict_agreement(verdict, lam)
+        other = "$k_d$ = 200 N·s/m" if yname == "k_p" else "$k_p$ = 2e4 N/m"
         ax = axes[row, 0]
-        im = ax.pcolormesh(a, b, np.clip(lam.T, -100, 100), cmap="RdBu_r", vmin=-100, vmax=100, shading="nearest")
-        ax.contour(a, b, np.ma.masked_invalid(lam.T), levels=[0.0], colors="red", linewidths=1.8)
-        fig.colorbar(im, ax=ax, label="$\\lambda_{max}$ [1/s] (clipped at ±100)")
+        im = ax.pcolormesh(a, b, np.clip(lam.T, -20, 20), cmap="RdBu_r", vmin=-20, vmax=20, shading="nearest")
+        ax.contour(a, b, np.ma.masked_invalid(lam.T), levels=[0.0], colors="red", linewidths=2)
+        fig.colorbar(im, ax=ax, label="$\\lambda_{max}$ [1/s] (clipped at ±20)")
         log_axes(ax, "k_i", yname)
-        ax.set_title("analytic: $\\lambda_{max}$ of $A_{\\beta,i}$, red: boundary", fontsize=10)
+        ax.set_title(f"analytic $\\lambda_{{max}}$ ({other})", fontsize=11)
         ax = axes[row, 1]
-        a_um = np.where(np.isfinite(amp), amp, np.nan) * 1e6
-        shown = np.clip(a_um, 1e-6, 1e3)
-        im = ax.pcolormesh(a, b, shown.T, norm=LogNorm(1e-6, 1e3), cmap="magma", shading="nearest")
-        fig.colorbar(im, ax=ax, label="steady-state peak-to-peak of e [µm]")
-        ax.contour(a, b, np.ma.masked_invalid(lam.T), levels=[0.0], colors="red", linewidths=1.8)
-        conv = np.where(np.isnan(amp), np.nan, (amp < amp_threshold).astype(float))
-        ax.contour(a, b, conv.T, levels=[0.5], colors="cyan", linewidths=1.4, linestyles="--")
+        a_um = np.where(verdict == "decays", np.nan, np.where(np.isfinite(amp), amp, np.nan)) * 1e6
+        im = ax.pcolormesh(a, b, np.clip(a_um, 1e-3, 1e3).T, norm=LogNorm(1e-3, 1e3), cmap="magma", shading="nearest")
+        fig.colorbar(im, ax=ax, label="oscillation peak-to-peak of ε [µm]")
+        settled = np.where(verdict == "invalid", np.nan, (verdict == "decays").astype(float))
+        ax.contourf(a, b, settled.T, levels=[0.5, 1.5], colors=["#c6dbef"])
+        ax.contour(a, b, settled.T, levels=[0.5], colors="red", linewidths=2.2)
+        ax.contour(a, b, np.ma.masked_invalid(lam.T), levels=[0.0], colors="k", linewidths=1.3, linestyles="--")
         log_axes(ax, "k_i", yname)
-        ax.set_title(f"simulated; cyan dashed: encloses amplitude < {amp_threshold * 1e9:g} nm; "
-                     "white: diverged (|e| > 1 m)", fontsize=9)
-    fig.suptitle("Numerical validation, System β ($k_d$ = 200 N·s/m top, $k_p$ = 2e4 N/m bottom; other values default)",
-                 fontsize=10)
-    fig.tight_layout()
+        ax.set_title(f"simulated until certain ({other})", fontsize=11)
+        ax.text(0.03, 0.04, f"agreement {share * 100:.2f} %\n({compared - wrong} of {compared} cells)",
+                transform=ax.transAxes, fontsize=10, bbox=dict(fc="white", ec="0.5", alpha=0.9))
+        numbers[f"numval_{yname}"] = (
+            f"{share * 100:.2f} % ({compared - wrong} of {compared} cells outside the one-cell band agree); "
+            f"{len(a)} x {len(b)} cells; settled {int((verdict == 'decays').sum())}, "
+            f"persists {int((verdict == 'persists').sum())}, grows {int((verdict == 'grows').sum())}, "
+            f"not certain at the cap {int((~certain).sum())}; settled cells simulated up to {np.nanmax(np.where(verdict == 'decays', t, np.nan)):.1f} s, "
+            f"{int(((verdict == 'decays') & (t > 4.0)).sum())} of them beyond 4 s")
+    handles = [plt.Rectangle((0, 0), 1, 1, color="#c6dbef"), plt.Line2D([], [], color="red", lw=2.2),
+               plt.Line2D([], [], color="k", ls="--", lw=1.3), plt.Rectangle((0, 0), 1, 1, fc="white", ec="0.5")]
+    fig.legend(handles, ["settled to the fixed point", "red: encloses the settled cells",
+                         "analytic boundary $\\lambda_{max}$ = 0", "white: diverged (|ε| > 1 m)"],
+               loc="lower center", ncol=4, fontsize=9, frameon=False)
+    fig.suptitle("Numerical validation, System β", fontsize=12)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     fig.savefig(os.path.join(out, "numerical_validation.png"), dpi=DPI)
     plt.close(fig)
 
@@ -455,21 +632,33 @@ def plot_velocity_cases(ax, fmus, system, cases, signal, ylim, t_n_end=T_N_END, 
 
 
 def fig_velocity_gains(fmus, out):
-    fig, axes = plt.subplots(3, 1, figsize=(9, 10))
-    plot_velocity_cases(axes[0], fmus, "alpha", GAIN_CASES, "e_dot", (-40, 40))
-    axes[0].set_ylabel("$\\dot\\epsilon$ [mm/s]")
-    axes[0].set_title("System α: velocity error $\\dot\\epsilon = \\dot q_t - v_r$", fontsize=10)
-    plot_velocity_cases(axes[1], fmus, "beta", GAIN_CASES, "e_dot", (-40, 40))
-    axes[1].set_ylabel("$\\dot\\epsilon$ [mm/s]")
-    axes[1].set_title("System β: table velocity error $\\dot\\epsilon = \\dot q_t - v_r$", fontsize=10)
-    plot_velocity_cases(axes[2], fmus, "beta", GAIN_CASES, "e_b_dot", (-40, 40))
-    axes[2].set_ylabel("$\\dot\\epsilon_b$ [mm/s]")
-    axes[2].set_title("System β: bearing velocity error $\\dot\\epsilon_b = \\dot q_b - v_r$", fontsize=10)
-    for ax in axes:
-        ax.legend(fontsize=7, loc="upper right")
+    """Table velocity errors of both systems, then beta's bearing velocity error one case per row
+    (the four bearing traces overlap when drawn together)."""
+    fig = plt.figure(figsize=(9, 11.5))
+    gs = fig.add_gridspec(6, 1, height_ratios=[3, 3, 1.2, 1.2, 1.2, 1.2], hspace=0.55)
+    ax_a, ax_b = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
+    plot_velocity_cases(ax_a, fmus, "alpha", GAIN_CASES, "e_dot", (-40, 40))
+    ax_a.set_ylabel("$\\dot\\epsilon$ [mm/s]")
+    ax_a.set_title("System α: velocity error $\\dot\\epsilon = \\dot q_t - v_r$", fontsize=11)
+    plot_velocity_cases(ax_b, fmus, "beta", GAIN_CASES, "e_dot", (-40, 40))
+    ax_b.set_ylabel("$\\dot\\epsilon$ [mm/s]")
+    ax_b.set_title("System β: table velocity error $\\dot\\epsilon$", fontsize=11)
+    for ax in (ax_a, ax_b):
         ax.grid(alpha=0.3)
-    fig.suptitle("Velocity errors for the gain cases ($v_r$ = 10 mm/s), FMUs via FMPy", fontsize=10)
-    fig.tight_layout()
+    ax_a.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=2, frameon=False)
+    bearing = [fig.add_subplot(gs[2 + i]) for i in range(4)]
+    for i, (ax, case) in enumerate(zip(bearing, GAIN_CASES)):
+        plot_velocity_cases(ax, fmus, "beta", [case], "e_b_dot", (-15, 25))
+        ax.grid(alpha=0.3)
+        ax.text(0.005, 0.93, case[0], transform=ax.transAxes, fontsize=8, va="top",
+                bbox=dict(fc="white", ec="none", alpha=0.8))
+        ax.set_ylabel("$\\dot\\epsilon_b$", fontsize=9)
+        if i < 3:
+            ax.set_xlabel("")
+            ax.tick_params(labelbottom=False)
+    bearing[0].set_title("System β: bearing velocity error $\\dot\\epsilon_b = \\dot q_b - v_r$ [mm/s]", fontsize=11)
+    fig.suptitle("Velocity errors for the gain cases ($v_r$ = 10 mm/s)", fontsize=12, y=0.995)
+    fig.subplots_adjust(top=0.9, bottom=0.05, left=0.1, right=0.97)
     fig.savefig(os.path.join(out, "velocity_error_gains.png"), dpi=DPI)
     plt.close(fig)
 
@@ -477,19 +666,19 @@ def fig_velocity_gains(fmus, out):
 def fig_velocity_scaling(fmus, out):
     fig, axes = plt.subplots(2, 2, figsize=(14, 7.5))
     plot_velocity_cases(axes[0, 0], fmus, "beta", MU_KC_CASES, "e_dot", (-40, 40), log_ax=axes[0, 1])
-    axes[0, 0].set_title("System β, isolator scaling $\\mu_k$, $\\mu_c$", fontsize=10)
+    axes[0, 0].set_title("System β, isolator scaling $\\mu_k$, $\\mu_c$", fontsize=11)
     plot_velocity_cases(axes[1, 0], fmus, "beta", MU_TB_CASES, "e_dot", (-40, 40), log_ax=axes[1, 1])
-    axes[1, 0].set_title("System β, mass scaling $\\mu_t$, $\\mu_b$ ($\\omega_n$ uses each case's $m_t$)",
-                         fontsize=10)
+    axes[1, 0].set_title("System β, mass scaling $\\mu_t$, $\\mu_b$ ($\\omega_n$ of each case's $m_t$)",
+                         fontsize=11)
     for ax in axes[:, 0]:
         ax.set_ylabel("$\\dot\\epsilon$ [mm/s]")
     for ax in axes[:, 1]:
         ax.set_ylabel("$|\\dot\\epsilon|$ [mm/s], log scale")
-        ax.set_title("the same, log scale: decaying cases fall to the floor", fontsize=10)
+        ax.set_title("the same, log scale", fontsize=11)
     for ax in axes.flat:
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
-    fig.suptitle("Velocity errors for the scaling cases ($v_r$ = 10 mm/s, default gains), FMUs via FMPy", fontsize=10)
+    fig.suptitle("Velocity errors for the scaling cases (default gains)", fontsize=12)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "velocity_error_scaling.png"), dpi=DPI)
     plt.close(fig)
@@ -519,8 +708,8 @@ def fig_phase_portraits(fmus, out, t_end=3.0):
         ax.set_title(title, fontsize=10)
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    fig.suptitle("Phase portraits (FMUs via FMPy); (1),(2): $k_p$ = 6.5e5 N/m, $k_i$ = 1e6 N/(m·s), "
-                 "$k_d$ = 20 N·s/m; (3),(4): default $k_p$, $k_d$", fontsize=9)
+    fig.suptitle("Phase portraits; (1), (2): $k_p$ = 6.5e5 N/m, $k_i$ = 1e6 N/(m·s), $k_d$ = 20 N·s/m; "
+                 "(3), (4): default $k_p$, $k_d$", fontsize=11)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "phase_portraits.png"), dpi=DPI)
     plt.close(fig)
@@ -536,13 +725,29 @@ def fig_limit_cycle_comparison(fmus, out, t_end=2.0, span=0.1):
     axes[1].set_ylabel("$\\dot\\epsilon$ [mm/s]")
     axes[1].set_xlabel(f"t − {t_end - span:g} s [ms]")
     for ax in axes:
-        ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-    axes[0].set_title("Limit cycles at $k_p$ = 6.5e5 N/m, $k_i$ = 1e6 N/(m·s), $k_d$ = 20 N·s/m (FMUs via FMPy)",
-                      fontsize=10)
+    # One legend above the axes, where it covers no trace.
+    axes[0].legend(fontsize=10, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
+    fig.suptitle("Limit cycles, $k_p$ = 6.5e5 N/m, $k_i$ = 1e6 N/(m·s), $k_d$ = 20 N·s/m", fontsize=12)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "limit_cycle_comparison.png"), dpi=DPI)
     plt.close(fig)
+
+
+def write_numbers(doc, numbers):
+    """Writes each measured number into `doc` between `<!-- gen:KEY -->` and `<!-- /gen:KEY -->`,
+    so that the figure and the text quote one computation. Keys without markers are an error."""
+    import re
+
+    with open(doc) as f:
+        text = f.read()
+    for key, value in numbers.items():
+        pat = re.compile(f"(<!-- gen:{re.escape(key)} -->).*?(<!-- /gen:{re.escape(key)} -->)", re.S)
+        if not pat.search(text):
+            raise SystemExit(f"paper_figures: {doc} has no <!-- gen:{key} --> marker")
+        text = pat.sub(lambda mo: mo.group(1) + value + mo.group(2), text)
+    with open(doc, "w") as f:
+        f.write(text)
 
 
 def main(argv=None):
@@ -551,29 +756,31 @@ def main(argv=None):
     ap.add_argument("--fmu-dir", default="target/fmu")
     ap.add_argument("--out", default="docs/figures")
     ap.add_argument("--only", default="", help="comma-separated figure names")
-    ap.add_argument("--amp-threshold", type=float, default=1e-8,
-                    help="peak-to-peak [m] below which a simulated cell counts as converged")
+    ap.add_argument("--doc", default="docs/FIGURES.md",
+                    help="markdown file whose <!-- gen:KEY --> sections receive the measured numbers ('' : none)")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     m = args.maps
     vs2 = D["v_s"] / math.sqrt(2)
+    numbers = {}
     figures = {
-        "numerical_validation": lambda f: fig_numerical_validation(m, args.out, args.amp_threshold),
+        "numerical_validation": lambda f: fig_numerical_validation(m, args.out, numbers),
         "pd_region": lambda f: fig_pd_region(m, args.out),
-        "pd_region_vr": lambda f: fig_family(
+        "pd_region_vr": lambda f: fig_family_3d(
             m, args.out, "pd_region_vr.csv", "pd_region_vr.png", "$v_r$ [mm/s]", lambda v: f"{v * 1e3:.3g}",
-            red=D["v_r"], black=vs2, title=": stable PD region ($k_i$ = 0) vs $v_r$ (red 10 mm/s, black $v_s/\\sqrt{2}$)"),
+            red=D["v_r"], black=vs2,
+            title="Stable PD region ($k_i$ = 0) along $v_r$ (red: 10 mm/s, black: $v_s/\\sqrt{2}$)"),
         "pid_comparison": lambda f: fig_pid_comparison(m, args.out),
-        "pid_region_ki": lambda f: fig_family(
+        "pid_region_ki": lambda f: fig_family_3d(
             m, args.out, "pid_region_ki.csv", "pid_region_ki.png", "$k_i$ [N/(m·s)]", lambda v: f"{v:.0e}",
-            red=D["k_i"], title=": stable $k_p$-$k_d$ region vs $k_i$ (red: default)"),
-        "root_locus": lambda f: fig_root_locus(m, args.out),
-        "fi_mu_k": lambda f: fig_family(
+            red=D["k_i"], title="Stable $k_p$-$k_d$ region along $k_i$ (red: default)"),
+        "root_locus": lambda f: fig_root_locus(m, args.out, numbers),
+        "fi_mu_k": lambda f: fig_family_3d(
             m, args.out, "fi_mu_k.csv", "fi_mu_k.png", "$\\mu_k$ [-]", lambda v: f"{v:g}", red=1.0,
-            systems=("beta",), title=": stable $k_p$-$k_d$ region vs $\\mu_k$ ($k_{FI} = \\mu_k$ 4e4 N/m)"),
-        "fi_mu_c": lambda f: fig_family(
+            systems=("beta",), title="Along $\\mu_k$ ($k_{FI} = \\mu_k$ · 4e4 N/m)"),
+        "fi_mu_c": lambda f: fig_family_3d(
             m, args.out, "fi_mu_c.csv", "fi_mu_c.png", "$\\mu_c$ [-]", lambda v: f"{v:g}", red=1.0,
-            systems=("beta",), title=": stable $k_p$-$k_d$ region vs $\\mu_c$ ($c_{FI} = \\mu_c$ 2 N·s/m)"),
+            systems=("beta",), title="Along $\\mu_c$ ($c_{FI} = \\mu_c$ · 2 N·s/m)"),
         "design_maps": lambda f: fig_design_maps(m, args.out),
         "mass_evolution": lambda f: fig_mass_evolution(m, args.out),
         "velocity_error_gains": lambda f: fig_velocity_gains(f, args.out),
@@ -595,6 +802,11 @@ def main(argv=None):
             print(f"paper_figures: {name}.png ({time.time() - t0:.1f} s)", flush=True)
     finally:
         fmus.close()
+    for key, value in numbers.items():
+        print(f"paper_figures: {key}: {value}")
+    if args.doc and numbers:
+        write_numbers(args.doc, numbers)
+        print(f"paper_figures: numbers written into {args.doc}")
 
 
 if __name__ == "__main__":

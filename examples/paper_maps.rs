@@ -2,17 +2,19 @@
 //! for `examples/paper_figures.py`:
 //!
 //! ```text
-//! cargo run --release --example paper_maps -- --out target/paper_maps [--grid 160] [--sim-grid 30]
+//! cargo run --release --example paper_maps -- --out target/paper_maps [--grid 160] [--sim-grid 100]
 //! ```
 //!
 //! Each map file has a leading "family" column (the parameter that distinguishes the curves of
 //! one figure, e.g. `v_r`) followed by the two axes and `lambda_max` (NaN where no slipping
-//! equilibrium exists). The numerical-validation maps add the simulated `amplitude` (peak-to-peak
-//! of the tracking error over the final window, from [`motion_stage::sweep`]).
+//! equilibrium exists). The numerical-validation maps are verdict maps of
+//! [`motion_stage::sweep::sweep_verdicts`]: each cell simulated until its verdict is certain.
+//! `root_locus.csv` holds the eigenvalues along the locus paths and `root_locus_jacobian.csv` the
+//! Jacobians they come from (row-major), from which the figure takes each branch's mode.
 
-use motion_stage::analysis::linear_stability;
-use motion_stage::model::{Params, System};
-use motion_stage::sweep::{sweep, Axis, SimSettings};
+use motion_stage::analysis::{equilibrium_jacobian, linear_stability};
+use motion_stage::model::{Alpha, Beta, Params, StageModel, System};
+use motion_stage::sweep::{agreement, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings};
 use rayon::prelude::*;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -96,8 +98,7 @@ impl Out {
 fn main() {
     let mut dir = PathBuf::from("target/paper_maps");
     let mut n = 160usize;
-    let mut n_sim = 30usize;
-    let mut t_end = SimSettings::default().t_end;
+    let mut n_sim = 100usize;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = |flag: &str| {
@@ -111,11 +112,6 @@ fn main() {
                 n_sim = val("--sim-grid")
                     .parse()
                     .unwrap_or_else(|_| fail("--sim-grid N"))
-            }
-            "--t-end" => {
-                t_end = val("--t-end")
-                    .parse()
-                    .unwrap_or_else(|_| fail("--t-end seconds"))
             }
             other => fail(&format!("unknown argument '{other}'")),
         }
@@ -143,6 +139,13 @@ fn main() {
     let kp_c = Axis::log("k_p", 1e2, 1e7, n / 2);
     let kd_c = Axis::log("k_d", 1e-1, 1e4, n / 2);
     out.family_maps("pd_region_vr.csv", "v_r", &cases, &kp_c, &kd_c);
+    // beta's regions fill about 1 % of those axes: the same families on a zoomed grid.
+    let kp_z = Axis::log("k_p", 3e3, 3e5, n / 2);
+    let kd_z = Axis::log("k_d", 20.0, 2e3, n / 2);
+    let beta_only = |c: &[(System, f64, Params)]| -> Vec<(System, f64, Params)> {
+        c.iter().filter(|x| x.0 == System::Beta).cloned().collect()
+    };
+    out.family_maps("pd_region_vr_zoom.csv", "v_r", &beta_only(&cases), &kp_z, &kd_z);
 
     // Fig. PIDstabilityComparison: k_i against k_p and k_d at v_r = 10 mm/s and in the decoupled
     // case |v_r| >> v_s (v_r = 100 v_s makes rho_f = exp(-1e4), i.e. 0).
@@ -160,6 +163,7 @@ fn main() {
         .flat_map(|&k| both(&with(&d, &[("k_i", k)]), k))
         .collect();
     out.family_maps("pid_region_ki.csv", "k_i", &cases, &kp_c, &kd_c);
+    out.family_maps("pid_region_ki_zoom.csv", "k_i", &beta_only(&cases), &kp_z, &kd_z);
 
     // Fig. stabilityAreaPD3DAlongfi: beta's k_p-k_d region as mu_k and mu_c vary.
     let mus = [0.1, 0.3, 1.0, 3.0, 10.0];
@@ -168,12 +172,14 @@ fn main() {
         .map(|&m| (System::Beta, m, with(&d, &[("k_FI", m * d.k_fi)])))
         .collect();
     out.family_maps("fi_mu_k.csv", "mu_k", &cases, &kp_c, &kd_c);
+    out.family_maps("fi_mu_k_zoom.csv", "mu_k", &cases, &kp_z, &kd_z);
     let mucs = [0.25, 1.0, 4.0, 16.0, 64.0];
     let cases: Vec<_> = mucs
         .iter()
         .map(|&m| (System::Beta, m, with(&d, &[("c_FI", m * d.c_fi)])))
         .collect();
     out.family_maps("fi_mu_c.csv", "mu_c", &cases, &kp_c, &kd_c);
+    out.family_maps("fi_mu_c_zoom.csv", "mu_c", &cases, &kp_z, &kd_z);
 
     // Fig. designParamStability: k_FI-c_FI and m_t-m_b maps of beta with the default gains
     // (axes in physical units; the figure divides by the defaults to show mu).
@@ -217,26 +223,27 @@ fn main() {
         t0.elapsed().as_secs_f64()
     );
 
-    // Fig. NumericalValidation: simulated beta maps with the analytic lambda_max of each cell.
+    // Fig. NumericalValidation: beta verdict maps, each cell run until its verdict is certain,
+    // with the analytic lambda_max of each cell.
     if n_sim > 0 {
-        let s = SimSettings {
-            t_end,
-            ..SimSettings::default()
-        };
+        let s = VerdictSettings::default();
         let ki_s = Axis::log("k_i", 1e4, 1e7, n_sim);
         let kp_s = Axis::log("k_p", 1e3, 1e6, n_sim);
         let kd_s = Axis::log("k_d", 1.0, 1e4, n_sim);
         for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
             let t1 = Instant::now();
-            let cells = sweep(System::Beta, &d, &ki_s, b, &s);
+            let cells = sweep_verdicts(System::Beta, &d, &ki_s, b, &s)
+                .unwrap_or_else(|e| fail(&e.to_string()));
             let path: &Path = &dir.join(name);
             let f = File::create(path).unwrap_or_else(|e| fail(&e.to_string()));
-            motion_stage::sweep::write_csv(BufWriter::new(f), &ki_s, b, &cells)
+            write_verdict_csv(BufWriter::new(f), &ki_s, b, &cells)
                 .unwrap_or_else(|e| fail(&e.to_string()));
+            let (share, compared) = agreement(&cells, b.values.len());
             eprintln!(
-                "paper_maps: wrote {name} ({} cells, {:.1} s)",
+                "paper_maps: wrote {name} ({} cells, {:.1} s; agreement {:.2} % of {compared})",
                 cells.len(),
-                t1.elapsed().as_secs_f64()
+                t1.elapsed().as_secs_f64(),
+                share * 100.0
             );
         }
     }
@@ -246,12 +253,19 @@ fn main() {
 /// from 1e3 to 1e7 N/m (k_d default) and `k_d` from 1 to 1e4 N s/m (k_p default).
 fn root_locus(out: &Out, d: &Params, n: usize) {
     let mut w = out.create("root_locus.csv");
+    let mut wj = out.create("root_locus_jacobian.csv");
     let res = (|| -> std::io::Result<()> {
         writeln!(w, "system,path,k_p,k_d,omega_n,index,re,im,stable")?;
+        writeln!(wj, "system,path,k_p,k_d,states,jacobian_row_major")?;
         for system in [System::Alpha, System::Beta] {
             let m = match system {
                 System::Alpha => d.m_alpha(),
                 System::Beta => d.m_t,
+            };
+            // With k_i > 0 the Jacobian keeps every state, in the model's order.
+            let states = match system {
+                System::Alpha => Alpha::STATE_NAMES.join(" "),
+                System::Beta => Beta::STATE_NAMES.join(" "),
             };
             for path in ["k_p", "k_d"] {
                 for k in 0..n {
@@ -266,6 +280,18 @@ fn root_locus(out: &Out, d: &Params, n: usize) {
                         continue;
                     };
                     let omega_n = (k_p / m).sqrt();
+                    let j = equilibrium_jacobian(system, &p)
+                        .unwrap_or_else(|e| fail(&format!("Jacobian at {p:?}: {e}")));
+                    let entries: Vec<String> = (0..j.nrows())
+                        .flat_map(|r| (0..j.ncols()).map(move |c| (r, c)))
+                        .map(|(r, c)| format!("{:e}", j[(r, c)]))
+                        .collect();
+                    writeln!(
+                        wj,
+                        "{},{path},{k_p:e},{k_d:e},{states},{}",
+                        system.name(),
+                        entries.join(" ")
+                    )?;
                     for (i, ev) in st.eigenvalues.iter().enumerate() {
                         writeln!(
                             w,
@@ -279,8 +305,9 @@ fn root_locus(out: &Out, d: &Params, n: usize) {
                 }
             }
         }
-        w.flush()
+        w.flush()?;
+        wj.flush()
     })();
     res.unwrap_or_else(|e| fail(&format!("writing root_locus.csv: {e}")));
-    eprintln!("paper_maps: wrote root_locus.csv");
+    eprintln!("paper_maps: wrote root_locus.csv, root_locus_jacobian.csv");
 }
