@@ -104,7 +104,7 @@ def log_axes(ax, xname, yname):
     ax.set_ylabel(label(yname))
 
 
-def fig_pd_region(maps, out):
+def fig_pd_region(maps, out, numbers):
     m, _ = read_family(os.path.join(maps, "pd_region.csv"))
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     for ax, sysname in zip(axes, ["alpha", "beta"]):
@@ -122,6 +122,7 @@ def fig_pd_region(maps, out):
     stribeck = v * (D["f_S"] - D["f_C"]) * math.exp(-(v / D["v_s"]) ** 2) / D["v_s"] ** 2
     kd_derived = 2.0 * stribeck - D["sigma_2"]
     kd_printed = stribeck - D["sigma_2"]
+    numbers["extreme_sigma"] = f"k_d > {kd_derived:.1f} N s/m (as printed: {kd_printed:.1f} N s/m)"
     axes[0].axhline(kd_derived, color="k", ls="--", lw=1)
     axes[0].text(2e2, kd_derived * 0.62, f"Eq. (extremeSigma), derived: $k_d$ = {kd_derived:.1f} N·s/m",
                  fontsize=8)
@@ -151,7 +152,7 @@ def _pow10_label(v, _pos=None):
 
 
 def fig_family_3d(maps, out, csvname, pngname, family_label, fmt, red, black=None, systems=("alpha", "beta"),
-                  title=""):
+                  title="", numbers=None):
     """The paper's 3D families: one stable k_p-k_d region per family value, stacked along the
     vertical axis; each filled on its stable side, boundary solid, openings dashed; red the
     default, black the second marked value. The last panel zooms on beta's small regions."""
@@ -168,6 +169,17 @@ def fig_family_3d(maps, out, csvname, pngname, family_label, fmt, red, black=Non
         m, _ = read_family(os.path.join(maps, name))
         fams = sorted({k[0] for k in m})
         ax = fig.add_subplot(1, len(panels), n_ax + 1, projection="3d")
+        if numbers is not None:
+            st_of = {fv: m[(fv, sysname)][2] < 0 for fv in fams if (fv, sysname) in m}
+            key = f"{pngname[:-4]}_{sysname}" + ("_zoom" if name == zoom_csv else "")
+            if name == zoom_csv:
+                # Nesting: what each step of the family loses and gains (cells of the zoomed grid).
+                numbers[key] = "; ".join(
+                    f"{fmt(f0)} → {fmt(f1)}: loses {int((st_of[f0] & ~st_of[f1]).sum())} of "
+                    f"{int(st_of[f0].sum())} stable cells, gains {int((st_of[f1] & ~st_of[f0]).sum())}"
+                    for f0, f1 in zip(fams, fams[1:]))
+            else:
+                numbers[key] = ", ".join(f"{fmt(fv)}: {100 * st.mean():.3g} %" for fv, st in st_of.items())
         for i, fv in enumerate(fams):
             if (fv, sysname) not in m:
                 continue
@@ -765,22 +777,22 @@ def main(argv=None):
     numbers = {}
     figures = {
         "numerical_validation": lambda f: fig_numerical_validation(m, args.out, numbers),
-        "pd_region": lambda f: fig_pd_region(m, args.out),
+        "pd_region": lambda f: fig_pd_region(m, args.out, numbers),
         "pd_region_vr": lambda f: fig_family_3d(
             m, args.out, "pd_region_vr.csv", "pd_region_vr.png", "$v_r$ [mm/s]", lambda v: f"{v * 1e3:.3g}",
             red=D["v_r"], black=vs2,
-            title="Stable PD region ($k_i$ = 0) along $v_r$ (red: 10 mm/s, black: $v_s/\\sqrt{2}$)"),
+            title="Stable PD region ($k_i$ = 0) along $v_r$ (red: 10 mm/s, black: $v_s/\\sqrt{2}$)", numbers=numbers),
         "pid_comparison": lambda f: fig_pid_comparison(m, args.out),
         "pid_region_ki": lambda f: fig_family_3d(
-            m, args.out, "pid_region_ki.csv", "pid_region_ki.png", "$k_i$ [N/(m·s)]", lambda v: f"{v:.0e}",
-            red=D["k_i"], title="Stable $k_p$-$k_d$ region along $k_i$ (red: default)"),
+            m, args.out, "pid_region_ki.csv", "pid_region_ki.png", "$k_i$ [N/(m·s)]", lambda v: "0" if v == 0 else f"{v:.0e}",
+            red=D["k_i"], title="Stable $k_p$-$k_d$ region along $k_i$ (red: default)", numbers=numbers),
         "root_locus": lambda f: fig_root_locus(m, args.out, numbers),
         "fi_mu_k": lambda f: fig_family_3d(
             m, args.out, "fi_mu_k.csv", "fi_mu_k.png", "$\\mu_k$ [-]", lambda v: f"{v:g}", red=1.0,
-            systems=("beta",), title="Along $\\mu_k$ ($k_{FI} = \\mu_k$ · 4e4 N/m)"),
+            systems=("beta",), title="Along $\\mu_k$ ($k_{FI} = \\mu_k$ · 4e4 N/m)", numbers=numbers),
         "fi_mu_c": lambda f: fig_family_3d(
             m, args.out, "fi_mu_c.csv", "fi_mu_c.png", "$\\mu_c$ [-]", lambda v: f"{v:g}", red=1.0,
-            systems=("beta",), title="Along $\\mu_c$ ($c_{FI} = \\mu_c$ · 2 N·s/m)"),
+            systems=("beta",), title="Along $\\mu_c$ ($c_{FI} = \\mu_c$ · 2 N·s/m)", numbers=numbers),
         "design_maps": lambda f: fig_design_maps(m, args.out),
         "mass_evolution": lambda f: fig_mass_evolution(m, args.out),
         "velocity_error_gains": lambda f: fig_velocity_gains(f, args.out),

@@ -145,7 +145,13 @@ fn main() {
     let beta_only = |c: &[(System, f64, Params)]| -> Vec<(System, f64, Params)> {
         c.iter().filter(|x| x.0 == System::Beta).cloned().collect()
     };
-    out.family_maps("pd_region_vr_zoom.csv", "v_r", &beta_only(&cases), &kp_z, &kd_z);
+    out.family_maps(
+        "pd_region_vr_zoom.csv",
+        "v_r",
+        &beta_only(&cases),
+        &kp_z,
+        &kd_z,
+    );
 
     // Fig. PIDstabilityComparison: k_i against k_p and k_d at v_r = 10 mm/s and in the decoupled
     // case |v_r| >> v_s (v_r = 100 v_s makes rho_f = exp(-1e4), i.e. 0).
@@ -163,7 +169,13 @@ fn main() {
         .flat_map(|&k| both(&with(&d, &[("k_i", k)]), k))
         .collect();
     out.family_maps("pid_region_ki.csv", "k_i", &cases, &kp_c, &kd_c);
-    out.family_maps("pid_region_ki_zoom.csv", "k_i", &beta_only(&cases), &kp_z, &kd_z);
+    out.family_maps(
+        "pid_region_ki_zoom.csv",
+        "k_i",
+        &beta_only(&cases),
+        &kp_z,
+        &kd_z,
+    );
 
     // Fig. stabilityAreaPD3DAlongfi: beta's k_p-k_d region as mu_k and mu_c vary.
     let mus = [0.1, 0.3, 1.0, 3.0, 10.0];

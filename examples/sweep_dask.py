@@ -11,6 +11,12 @@ CSV as the native sweep (``cargo run --release --example sweep``): ``<a>,<b>,amp
         --map k_i:1e4:1e7:40:log --map k_p:1e3:1e6:40:log --set k_d=200 \\
         --t-end 4 --window 0.5 --out map.csv
     python examples/sweep_dask.py ... --scheduler tcp://10.0.0.5:8786
+    python examples/sweep_dask.py --system beta --until-certain \\
+        --map k_i:1e4:1e7:200:log --map k_p:1e3:1e6:200:log --set k_d=200 --out verdicts.csv
+
+``--until-certain`` runs each cell until its verdict is certain, with the rule of the native
+``sweep --until-certain`` (fmu_runs.Judge), and writes the native verdict CSV's columns
+``<a>,<b>,verdict,certain,t_decided,start_amplitude,amplitude,lambda_max``.
 
 The FMU file is sent to the workers with the tasks, so remote workers need only Python with
 fmpy and numpy, not this repository.
@@ -89,6 +95,11 @@ def simulate_cell(fmu_bytes: bytes, fmu_name: str, params: dict, settings: dict)
     return amplitude, run.lambda_max
 
 
+def decide_cell(fmu_bytes: bytes, fmu_name: str, params: dict, settings: dict) -> dict:
+    """Runs one cell on a worker until its verdict is certain."""
+    return _runner(fmu_bytes, fmu_name).decide(params, settings)
+
+
 def fmt(x: float) -> str:
     if math.isnan(x):
         return "NaN"
@@ -113,6 +124,9 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: cores)")
     ap.add_argument("--out", help="CSV file (default: stdout)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--until-certain", action="store_true",
+                    help="run each cell until its verdict is certain (no fixed horizon)")
+    ap.add_argument("--verdict-window", type=float, default=fmu_runs.VERDICT_DEFAULTS["window"])
     args = ap.parse_args(argv)
     if len(args.maps) != 2:
         ap.error("give exactly two --map axes")
@@ -130,6 +144,11 @@ def main(argv=None):
         fmu_bytes = f.read()
     settings = dict(t_end=args.t_end, window=args.window, sample_dt=args.sample_dt, rtol=args.rtol,
                     max_step=args.max_step, divergence_limit=DEFAULTS["divergence_limit"])
+    task = simulate_cell
+    if args.until_certain:
+        settings = dict(fmu_runs.VERDICT_DEFAULTS, window=args.verdict_window, sample_dt=args.sample_dt,
+                        rtol=args.rtol, max_step=args.max_step)
+        task = decide_cell
     (an, av), (bn, bv) = args.maps
     cells = [(a, b) for a in av for b in bv]
 
@@ -152,7 +171,7 @@ def main(argv=None):
     try:
         fmu_future = client.scatter(fmu_bytes, broadcast=True)
         name = os.path.basename(fmu_path)
-        futures = [client.submit(simulate_cell, fmu_future, name, {**base, an: a, bn: b}, settings, pure=False)
+        futures = [client.submit(task, fmu_future, name, {**base, an: a, bn: b}, settings, pure=False)
                    for a, b in cells]
         index = {f.key: i for i, f in enumerate(futures)}
         results = [None] * len(futures)
@@ -167,9 +186,18 @@ def main(argv=None):
         if cluster is not None:
             cluster.close()
     dt = time.time() - t0
-    print(f"sweep_dask: {len(cells)} cells in {dt:.1f} s ({dt / len(cells) * 1e3:.1f} ms per cell)", file=sys.stderr)
-    lines = [f"{an},{bn},amplitude,lambda_max"]
-    lines += [f"{fmt(a)},{fmt(b)},{fmt(r[0])},{fmt(r[1])}" for (a, b), r in zip(cells, results)]
+    workers = args.workers or os.cpu_count()
+    print(f"sweep_dask: {len(cells)} cells in {dt:.1f} s ({dt / len(cells) * 1e3:.1f} ms wall per cell, "
+          f"{dt * workers / len(cells) * 1e3:.1f} ms per cell and worker, {workers} workers)", file=sys.stderr)
+    if args.until_certain:
+        lines = [f"{an},{bn},verdict,certain,t_decided,start_amplitude,amplitude,lambda_max"]
+        lines += [f"{fmt(a)},{fmt(b)},{r['verdict']},{int(r['certain'])},{fmt(r['t_decided'])},"
+                  f"{fmt(r['start_amplitude'])},{fmt(r['amplitude'])},{fmt(r['lambda_max'])}"
+                  for (a, b), r in zip(cells, results)]
+        results = [(r["amplitude"], r["lambda_max"]) for r in results]
+    else:
+        lines = [f"{an},{bn},amplitude,lambda_max"]
+        lines += [f"{fmt(a)},{fmt(b)},{fmt(r[0])},{fmt(r[1])}" for (a, b), r in zip(cells, results)]
     text = "\n".join(lines) + "\n"
     if args.out:
         with open(args.out, "w") as f:

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Regenerates every figure of the paper's Results section into docs/figures/*.png:
 # the FMUs (fmu-build), the stability maps, root loci and numerical-validation sweeps through the
-# Rust API (examples/paper_maps.rs), then the plots and the FMU time histories with FMPy
-# (examples/paper_figures.py). About 3-5 minutes on 2 cores.
+# Rust API (examples/paper_maps.rs; the validation maps run each cell until its verdict is
+# certain), then the plots and the FMU time histories with FMPy (examples/paper_figures.py), which
+# also writes the measured numbers into the generated sections of docs/FIGURES.md. About 8-10
+# minutes on 2 idle cores.
 #
 #   scripts/figures.sh                     # everything
 #   GRID=100 SIM_GRID=24 scripts/figures.sh  # coarser and faster
@@ -14,7 +16,7 @@ start=$(date +%s)
 step() { printf '\n==> %s\n' "$*"; }
 
 GRID=${GRID:-160}          # points per axis of the eigenvalue maps
-SIM_GRID=${SIM_GRID:-48}   # points per axis of the simulated numerical-validation maps
+SIM_GRID=${SIM_GRID:-100}  # points per axis of the simulated numerical-validation maps
 MAPS=${MAPS:-target/paper_maps}
 OUT=${OUT:-docs/figures}
 
@@ -33,7 +35,7 @@ ensure_venv
 PY=.venv/bin/python
 
 step "figures (examples/paper_figures.py) -> $OUT"
-args=(--maps "$MAPS" --fmu-dir target/fmu --out "$OUT")
+args=(--maps "$MAPS" --fmu-dir target/fmu --out "$OUT" --doc "${DOC:-docs/FIGURES.md}")
 if [[ -n "${ONLY:-}" ]]; then args+=(--only "$ONLY"); fi
 "$PY" examples/paper_figures.py "${args[@]}"
 

@@ -515,7 +515,7 @@ fn decide_stage<const N: usize, S: StageModel<N>>(stage: &S, s: &VerdictSettings
                 Ok(()) => errors(stage, t, &integ.state())[0],
                 Err(_) => f64::NAN,
             };
-            if !(e.abs() <= s.divergence_limit) {
+            if e.is_nan() || e.abs() > s.divergence_limit {
                 judge.amps.push(f64::INFINITY);
                 judge.decide(t, Verdict::Grows, true);
                 break;
@@ -569,7 +569,11 @@ pub fn sweep_verdicts(
             VerdictCell {
                 a: x,
                 b: y,
-                decision: if named { decide(system, &p, s).ok() } else { None },
+                decision: if named {
+                    decide(system, &p, s).ok()
+                } else {
+                    None
+                },
                 lambda_max: if named {
                     linear_stability(system, &p).map_or(f64::NAN, |st| st.lambda_max)
                 } else {
@@ -594,18 +598,17 @@ pub fn write_verdict_csv(
         a.name, b.name
     )?;
     for c in cells {
-        let (v, certain, t, a0, amp) = c.decision.map_or(
-            ("invalid", 0, f64::NAN, f64::NAN, f64::NAN),
-            |d| {
-                (
-                    d.verdict.name(),
-                    d.certain as u8,
-                    d.t_decided,
-                    d.start_amplitude,
-                    d.amplitude,
-                )
-            },
-        );
+        let (v, certain, t, a0, amp) =
+            c.decision
+                .map_or(("invalid", 0, f64::NAN, f64::NAN, f64::NAN), |d| {
+                    (
+                        d.verdict.name(),
+                        d.certain as u8,
+                        d.t_decided,
+                        d.start_amplitude,
+                        d.amplitude,
+                    )
+                });
         writeln!(
             w,
             "{:e},{:e},{v},{certain},{t:e},{a0:e},{amp:e},{:e}",
@@ -621,7 +624,7 @@ pub fn write_verdict_csv(
 /// many cells were compared. Cells without a decision or a `lambda_max` are left out. `nb` is
 /// the length of the `b` axis (`b` varies fastest).
 pub fn agreement(cells: &[VerdictCell], nb: usize) -> (f64, usize) {
-    if nb == 0 || cells.len() % nb != 0 {
+    if nb == 0 || !cells.len().is_multiple_of(nb) {
         return (f64::NAN, 0);
     }
     let na = cells.len() / nb;

@@ -18,9 +18,11 @@ fn verdicts_agree_with_lambda_max_outside_the_boundary_band() {
     let stable: Vec<bool> = cells
         .iter()
         .map(|c| {
-            let mut p = Params::default();
-            p.k_i = c.a;
-            p.k_p = c.b;
+            let p = Params {
+                k_i: c.a,
+                k_p: c.b,
+                ..Params::default()
+            };
             linear_stability(System::Beta, &p).unwrap().lambda_max < 0.0
         })
         .collect();

@@ -73,6 +73,48 @@ class FmuRunner:
     def __exit__(self, *exc):
         self.close()
 
+    def decide(self, params: dict[str, float], s: dict) -> dict:
+        """Runs window by window until the verdict is certain (Judge); returns verdict, certain,
+        t_decided, start_amplitude, amplitude, lambda_max."""
+        fmu = self.fmu
+        if not self.fresh:
+            fmu.reset()
+        self.fresh = False
+        settings = dict(params)
+        for k, v in (("rel_tol", s["rtol"]), ("max_step", s["max_step"])):
+            if k in self.vr:
+                settings.setdefault(k, v)
+        fmu.setReal([self.vr[k] for k in settings], [float(v) for v in settings.values()])
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
+        lam = fmu.getReal([self.vr["lambda_max"]])[0] if "lambda_max" in self.vr else float("nan")
+        ref = [self.vr["e"]]
+        per_window = round(s["window"] / s["sample_dt"])
+        dt = s["window"] / per_window
+        judge = Judge(s)
+        e = fmu.getReal(ref)[0]
+        lo = hi = e
+        step = 0
+        while True:
+            for _ in range(per_window):
+                try:
+                    fmu.doStep(currentCommunicationPoint=step * dt, communicationStepSize=dt)
+                    e = fmu.getReal(ref)[0]
+                except Exception:  # fmi2Error/Discard: the run ends here, as a divergence
+                    e = float("nan")
+                step += 1
+                if not abs(e) <= s["divergence_limit"]:
+                    return dict(verdict="grows", certain=True, t_decided=step * dt,
+                                start_amplitude=judge.amps[0] if judge.amps else float("nan"),
+                                amplitude=float("inf"), lambda_max=lam)
+                lo, hi = min(lo, e), max(hi, e)
+            got = judge.window_done(step * dt, hi - lo)
+            if got is not None:
+                return dict(verdict=got[0], certain=got[1], t_decided=step * dt, start_amplitude=judge.amps[0],
+                            amplitude=judge.amps[-1], lambda_max=lam)
+            lo = hi = e
+
     def run(
         self,
         params: dict[str, float],
@@ -129,6 +171,56 @@ class FmuRunner:
                     break
         values = {o: data[:row, i] for i, o in enumerate(outputs)}
         return Run(t=t[:row], values=values, ok=ok, lambda_max=lam, message=message, params=dict(params))
+
+
+# The rule of the native verdict sweep (src/sweep.rs, `VerdictSettings::default()` and `Judge`);
+# tests/python/test_sweep_dask.py checks that both give the same verdicts.
+VERDICT_DEFAULTS = dict(window=0.25, sample_dt=1e-4, rtol=1e-6, max_step=1e-3, settle_ratio=1e-3, t_ref=0.5,
+                        span=0.25, sustain_rate=0.05, t_sustain=0.5, divergence_limit=1.0)
+
+
+def verdict_horizon(s: dict) -> float:
+    """Cap of the simulated time: a decay at exactly sustain_rate settles by then."""
+    return s["t_ref"] + s["span"] + np.log(1.0 / s["settle_ratio"]) / s["sustain_rate"]
+
+
+class Judge:
+    """Window-by-window verdict: settled below settle_ratio of the first window's peak-to-peak
+    (decays), an envelope (largest window peak-to-peak over `span`) decaying at less than
+    sustain_rate over the last t_sustain (persists; grows when it rose tenfold since t_ref), or
+    the cap reached (persists, not certain)."""
+
+    def __init__(self, s: dict):
+        self.s = s
+        self.per_span = max(1, round(s["span"] / s["window"]))
+        self.per_sustain = max(1, round(s["t_sustain"] / s["window"]))
+        self.t_max = s.get("t_max") or verdict_horizon(s)
+        self.amps: list[float] = []
+        self.env_ref = float("nan")
+        self.decay_rate = float("nan")
+
+    def envelope(self, end: int) -> float:
+        return max([0.0] + self.amps[max(0, end - self.per_span):end])
+
+    def window_done(self, t: float, amplitude: float):
+        """None while undecided, else (verdict, certain)."""
+        s = self.s
+        self.amps.append(amplitude)
+        if amplitude <= s["settle_ratio"] * self.amps[0]:
+            return "decays", True
+        k = len(self.amps)
+        eps = 1e-9 * s["window"]
+        if np.isnan(self.env_ref):
+            if t + eps >= s["t_ref"]:
+                self.env_ref = self.envelope(k)
+        elif t + eps >= s["t_ref"] + s["t_sustain"]:
+            env = self.envelope(k)
+            self.decay_rate = float(np.log(self.envelope(k - self.per_sustain) / env) / s["t_sustain"])
+            if self.decay_rate < s["sustain_rate"]:
+                return ("grows" if env > 10.0 * self.env_ref else "persists"), True
+        if t + eps >= self.t_max:
+            return "persists", False
+        return None
 
 
 def peak_to_peak(x: np.ndarray) -> float:

@@ -4,6 +4,8 @@ and paper_figures turns them and the FMU runs into one PNG per Results figure.""
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -23,12 +25,22 @@ def test_every_figure_is_written(tmp_path):
             pytest.fail(f"{FMU_DIR / name} is missing: build it with `cargo run --release -p fmu-build`")
     maps, out = tmp_path / "maps", tmp_path / "figures"
     subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "paper_maps", "--",
-                    "--out", str(maps), "--grid", "24", "--sim-grid", "4", "--t-end", "1"],
+                    "--out", str(maps), "--grid", "24", "--sim-grid", "6"],
                    cwd=REPO, check=True)
     csvs = sorted(p.name for p in maps.iterdir())
-    assert len(csvs) == 14, csvs
+    assert len(csvs) == 19, csvs
+    doc = tmp_path / "FIGURES.md"
+    shutil.copy(REPO / "docs" / "FIGURES.md", doc)
     subprocess.run([sys.executable, str(REPO / "examples" / "paper_figures.py"), "--maps", str(maps),
-                    "--fmu-dir", str(FMU_DIR), "--out", str(out)], cwd=REPO, check=True)
+                    "--fmu-dir", str(FMU_DIR), "--out", str(out), "--doc", str(doc)], cwd=REPO, check=True)
+    # The measured numbers went into every generated section of the copy.
+    text = doc.read_text()
+    sections = re.findall(r"<!-- gen:(\S+) -->(.*?)<!-- /gen:\1 -->", text, re.S)
+    assert {k for k, _ in sections} >= {"numval_k_p", "numval_k_d", "root_locus_beta_k_p"}, sections
+    got = dict(sections)
+    assert re.match(r"\d+\.\d\d % \(\d+ of \d+ cells", got["numval_k_p"]), got["numval_k_p"]
+    assert "6 x 6 cells" in got["numval_k_p"]
+    assert "bearing" in got["root_locus_beta_k_p"]
     for name in PNGS:
         png = out / f"{name}.png"
         assert png.is_file(), name

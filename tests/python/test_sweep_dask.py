@@ -1,5 +1,6 @@
 """The Dask sweep (examples/sweep_dask.py: FMU + FMPy on a dask.distributed LocalCluster) and the
-native sweep (examples/sweep.rs: Rust API + rayon) write the same CSV for the same grid."""
+native sweep (examples/sweep.rs: Rust API + rayon) write the same CSV for the same grid, with a
+fixed horizon and until the verdict is certain (the same rule on both sides)."""
 
 from __future__ import annotations
 
@@ -71,3 +72,41 @@ def test_amplitudes_agree(both):
             assert not math.isfinite(b[2]), (a, b)
             continue
         assert math.isclose(a[2], b[2], rel_tol=1e-4, abs_tol=1e-6 * big), (a, b)
+
+
+@pytest.fixture(scope="module")
+def both_until_certain(tmp_path_factory):
+    fmu = FMU_DIR / "MotionStageBeta.fmu"
+    if not fmu.is_file():
+        pytest.fail(f"{fmu} is missing: build it with `cargo run --release -p fmu-build`")
+    d = tmp_path_factory.mktemp("verdicts")
+    native, dask = d / "native.csv", d / "dask.csv"
+    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "sweep", "--",
+                    "--system", "beta", "--until-certain", *GRID, "--out", str(native)], cwd=REPO, check=True)
+    subprocess.run([sys.executable, str(REPO / "examples" / "sweep_dask.py"), "--system", "beta",
+                    "--until-certain", *GRID, "--fmu", str(fmu), "--workers", "2", "--no-progress",
+                    "--out", str(dask)], cwd=REPO, check=True)
+    with open(native) as f:
+        rn = list(csv.DictReader(f))
+    with open(dask) as f:
+        rd = list(csv.DictReader(f))
+    return rn, rd
+
+
+def test_until_certain_same_verdicts_and_times(both_until_certain):
+    rn, rd = both_until_certain
+    assert list(rn[0]) == list(rd[0]) == ["k_i", "k_p", "verdict", "certain", "t_decided", "start_amplitude",
+                                          "amplitude", "lambda_max"]
+    assert len(rn) == len(rd) == 9
+    assert {r["verdict"] for r in rn} >= {"decays", "persists"}
+    for a, b in zip(rn, rd):
+        assert a["verdict"] == b["verdict"] and a["certain"] == b["certain"] == "1", (a, b)
+        assert math.isclose(float(a["t_decided"]), float(b["t_decided"]), abs_tol=1e-9), (a, b)
+        assert math.isclose(float(a["start_amplitude"]), float(b["start_amplitude"]), rel_tol=1e-4), (a, b)
+        # A persisting oscillation is sampled at the same points on both sides; a settled one is
+        # below the floor on both.
+        if a["verdict"] == "persists":
+            assert math.isclose(float(a["amplitude"]), float(b["amplitude"]), rel_tol=0.1), (a, b)
+        # Decided verdicts agree with the sign of lambda_max away from the boundary.
+        if abs(float(a["lambda_max"])) > 2.0:
+            assert (a["verdict"] == "decays") == (float(a["lambda_max"]) < 0), a
