@@ -647,7 +647,7 @@ def fig_velocity_gains(fmus, out):
     """Table velocity errors of both systems, then beta's bearing velocity error one case per row
     (the four bearing traces overlap when drawn together)."""
     fig = plt.figure(figsize=(9, 11.5))
-    gs = fig.add_gridspec(6, 1, height_ratios=[3, 3, 1.2, 1.2, 1.2, 1.2], hspace=0.55)
+    gs = fig.add_gridspec(6, 1, height_ratios=[3, 3, 1.2, 1.2, 1.2, 1.2], hspace=0.45)
     ax_a, ax_b = fig.add_subplot(gs[0]), fig.add_subplot(gs[1])
     plot_velocity_cases(ax_a, fmus, "alpha", GAIN_CASES, "e_dot", (-40, 40))
     ax_a.set_ylabel("$\\dot\\epsilon$ [mm/s]")
@@ -657,6 +657,7 @@ def fig_velocity_gains(fmus, out):
     ax_b.set_title("System β: table velocity error $\\dot\\epsilon$", fontsize=11)
     for ax in (ax_a, ax_b):
         ax.grid(alpha=0.3)
+        ax.set_xlabel("")  # the bottom row carries the t_n label
     ax_a.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.12), ncol=2, frameon=False)
     bearing = [fig.add_subplot(gs[2 + i]) for i in range(4)]
     for i, (ax, case) in enumerate(zip(bearing, GAIN_CASES)):
