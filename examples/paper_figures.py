@@ -688,8 +688,10 @@ def fig_velocity_scaling(fmus, out):
     for ax in axes[:, 1]:
         ax.set_ylabel("$|\\dot\\epsilon|$ [mm/s], log scale")
         ax.set_title("the same, log scale", fontsize=11)
+    # One legend per row, in the empty lower half of the linear panel.
+    for ax in axes[:, 0]:
+        ax.legend(fontsize=8, loc="lower right")
     for ax in axes.flat:
-        ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
     fig.suptitle("Velocity errors for the scaling cases (default gains)", fontsize=12)
     fig.tight_layout()

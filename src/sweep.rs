@@ -2,6 +2,10 @@
 //! NumericalValidation): run the nonlinear system from the paper's initial state until the
 //! transients have died out, then measure what is left of the tracking error.
 //!
+//! Two ways to judge a run: [`measure`] looks at fixed windows before a fixed `t_end`;
+//! [`decide`] runs until the verdict is certain (settled, sustained or growing) and stops there,
+//! so that slow decays get the time they need and oscillating cells stop early.
+//!
 //! Each cell of a 2-D parameter grid is one independent simulation, so a map is computed in
 //! parallel with rayon in the current thread pool (wrap the call in `ThreadPool::install` to pick
 //! the number of threads).
