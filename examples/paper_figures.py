@@ -749,20 +749,26 @@ def fig_limit_cycle_comparison(fmus, out, t_end=2.0, span=0.1):
     plt.close(fig)
 
 
-def write_numbers(doc, numbers):
-    """Writes each measured number into `doc` between `<!-- gen:KEY -->` and `<!-- /gen:KEY -->`,
-    so that the figure and the text quote one computation. Keys without markers are an error."""
+def write_numbers(docs, numbers):
+    """Writes each measured number into the `docs` between `<!-- gen:KEY -->` and
+    `<!-- /gen:KEY -->`, so that the figures and the text quote one computation. A key that no
+    doc marks is an error."""
     import re
 
-    with open(doc) as f:
-        text = f.read()
-    for key, value in numbers.items():
-        pat = re.compile(f"(<!-- gen:{re.escape(key)} -->).*?(<!-- /gen:{re.escape(key)} -->)", re.S)
-        if not pat.search(text):
-            raise SystemExit(f"paper_figures: {doc} has no <!-- gen:{key} --> marker")
-        text = pat.sub(lambda mo: mo.group(1) + value + mo.group(2), text)
-    with open(doc, "w") as f:
-        f.write(text)
+    found = set()
+    for doc in docs:
+        with open(doc) as f:
+            text = f.read()
+        for key, value in numbers.items():
+            pat = re.compile(f"(<!-- gen:{re.escape(key)} -->).*?(<!-- /gen:{re.escape(key)} -->)", re.S)
+            if pat.search(text):
+                found.add(key)
+                text = pat.sub(lambda mo: mo.group(1) + value + mo.group(2), text)
+        with open(doc, "w") as f:
+            f.write(text)
+    missing = sorted(set(numbers) - found)
+    if missing:
+        raise SystemExit(f"paper_figures: no <!-- gen:KEY --> marker in {docs} for {missing}")
 
 
 def main(argv=None):
@@ -771,8 +777,9 @@ def main(argv=None):
     ap.add_argument("--fmu-dir", default="target/fmu")
     ap.add_argument("--out", default="docs/figures")
     ap.add_argument("--only", default="", help="comma-separated figure names")
-    ap.add_argument("--doc", default="docs/FIGURES.md",
-                    help="markdown file whose <!-- gen:KEY --> sections receive the measured numbers ('' : none)")
+    ap.add_argument("--doc", action="append",
+                    help="markdown file whose <!-- gen:KEY --> sections receive the measured numbers; repeat for "
+                         "several (default: docs/FIGURES.md and README.md; '' for none)")
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     m = args.maps
@@ -819,9 +826,10 @@ def main(argv=None):
         fmus.close()
     for key, value in numbers.items():
         print(f"paper_figures: {key}: {value}")
-    if args.doc and numbers:
-        write_numbers(args.doc, numbers)
-        print(f"paper_figures: numbers written into {args.doc}")
+    docs = [d for d in (args.doc if args.doc is not None else ["docs/FIGURES.md", "README.md"]) if d]
+    if docs and numbers:
+        write_numbers(docs, numbers)
+        print(f"paper_figures: numbers written into {', '.join(docs)}")
 
 
 if __name__ == "__main__":

@@ -3,8 +3,8 @@
 # the FMUs (fmu-build), the stability maps, root loci and numerical-validation sweeps through the
 # Rust API (examples/paper_maps.rs; the validation maps run each cell until its verdict is
 # certain), then the plots and the FMU time histories with FMPy (examples/paper_figures.py), which
-# also writes the measured numbers into the generated sections of docs/FIGURES.md. About 8-10
-# minutes on 2 idle cores.
+# also writes the measured numbers into the generated sections of docs/FIGURES.md and
+# README.md. About 8-10 minutes on 2 idle cores.
 #
 #   scripts/figures.sh                     # everything
 #   GRID=100 SIM_GRID=24 scripts/figures.sh  # coarser and faster
@@ -35,7 +35,7 @@ ensure_venv
 PY=.venv/bin/python
 
 step "figures (examples/paper_figures.py) -> $OUT"
-args=(--maps "$MAPS" --fmu-dir target/fmu --out "$OUT" --doc "${DOC:-docs/FIGURES.md}")
+args=(--maps "$MAPS" --fmu-dir target/fmu --out "$OUT" --doc docs/FIGURES.md --doc README.md)
 if [[ -n "${ONLY:-}" ]]; then args+=(--only "$ONLY"); fi
 "$PY" examples/paper_figures.py "${args[@]}"
 
