@@ -515,28 +515,21 @@ def read_verdicts(path):
     return head, a, b, verdict, amp, t, lam, certain
 
 
-def verdict_agreement(verdict, lam):
-    """Share of cells outside a one-cell band around the analytic boundary (a cell is in the band
-    when it or one of its 8 neighbours has the other sign of lambda_max) where "decays" and
-    lambda_max < 0 agree; the number of such cells. Same rule as sweep::agreement."""
-    st = lam < 0
-    band = np.zeros_like(st)
-    pad = np.pad(st, 1, mode="edge")
-    n, m = st.shape
-    for di in (0, 1, 2):
-        for dj in (0, 1, 2):
-            band |= pad[di:di + n, dj:dj + m] != st
-    ok = ~band & ~np.isnan(lam) & (verdict != "invalid")
-    agree = ((verdict == "decays") == st) & ok
-    return agree.sum() / ok.sum(), int(ok.sum()), int((ok & ~agree).sum())
+def read_agreement(maps):
+    """{map CSV name: (share, compared)} from paper_maps (sweep::agreement: the share of cells
+    outside a one-cell band around the analytic boundary where the verdicts agree)."""
+    with open(os.path.join(maps, "numval_agreement.csv")) as f:
+        return {r["map"]: (float(r["agreement"]), int(r["compared"])) for r in csv.DictReader(f)}
 
 
 def fig_numerical_validation(maps, out, numbers):
     fig, axes = plt.subplots(2, 2, figsize=(11, 9))
+    shares = read_agreement(maps)
     for row, name in enumerate(["numval_ki_kp.csv", "numval_ki_kd.csv"]):
         head, a, b, verdict, amp, t, lam, certain = read_verdicts(os.path.join(maps, name))
         yname = head[1]
-        share, compared, wrong = verdict_agreement(verdict, lam)
+        share, compared = shares[name]
+        wrong = compared - round(share * compared)
         other = "$k_d$ = 200 N·s/m" if yname == "k_p" else "$k_p$ = 2e4 N/m"
         ax = axes[row, 0]
         im = ax.pcolormesh(a, b, np.clip(lam.T, -20, 20), cmap="RdBu_r", vmin=-20, vmax=20, shading="nearest")

@@ -8,7 +8,8 @@
 //! Each map file has a leading "family" column (the parameter that distinguishes the curves of
 //! one figure, e.g. `v_r`) followed by the two axes and `lambda_max` (NaN where no slipping
 //! equilibrium exists). The numerical-validation maps are verdict maps of
-//! [`motion_stage::sweep::sweep_verdicts`]: each cell simulated until its verdict is certain.
+//! [`motion_stage::sweep::sweep_verdicts`]: each cell simulated until its verdict is certain;
+//! `numval_agreement.csv` holds their [`motion_stage::sweep::agreement`] with `lambda_max`.
 //! `root_locus.csv` holds the eigenvalues along the locus paths and `root_locus_jacobian.csv` the
 //! Jacobians they come from (row-major), from which the figure takes each branch's mode.
 
@@ -242,6 +243,8 @@ fn main() {
         let ki_s = Axis::log("k_i", 1e4, 1e7, n_sim);
         let kp_s = Axis::log("k_p", 1e3, 1e6, n_sim);
         let kd_s = Axis::log("k_d", 1.0, 1e4, n_sim);
+        let mut shares = out.create("numval_agreement.csv");
+        writeln!(shares, "map,agreement,compared").unwrap_or_else(|e| fail(&e.to_string()));
         for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
             let t1 = Instant::now();
             let cells = sweep_verdicts(System::Beta, &d, &ki_s, b, &s)
@@ -251,6 +254,8 @@ fn main() {
             write_verdict_csv(BufWriter::new(f), &ki_s, b, &cells)
                 .unwrap_or_else(|e| fail(&e.to_string()));
             let (share, compared) = agreement(&cells, b.values.len());
+            writeln!(shares, "{name},{share:e},{compared}")
+                .unwrap_or_else(|e| fail(&e.to_string()));
             eprintln!(
                 "paper_maps: wrote {name} ({} cells, {:.1} s; agreement {:.2} % of {compared})",
                 cells.len(),
@@ -258,6 +263,8 @@ fn main() {
                 share * 100.0
             );
         }
+        shares.flush().unwrap_or_else(|e| fail(&e.to_string()));
+        eprintln!("paper_maps: wrote numval_agreement.csv");
     }
 }
 

@@ -28,7 +28,7 @@ def test_every_figure_is_written(tmp_path):
                     "--out", str(maps), "--grid", "24", "--sim-grid", "6"],
                    cwd=REPO, check=True)
     csvs = sorted(p.name for p in maps.iterdir())
-    assert len(csvs) == 19, csvs
+    assert len(csvs) == 20, csvs
     doc = tmp_path / "FIGURES.md"
     shutil.copy(REPO / "docs" / "FIGURES.md", doc)
     subprocess.run([sys.executable, str(REPO / "examples" / "paper_figures.py"), "--maps", str(maps),
