@@ -14,19 +14,25 @@ use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
+use super::handles::{Registry, COMPONENT_KIND, STATE_KIND};
 use super::types::*;
 use crate::instance::fmu_state::FmuState;
 use crate::instance::{
     func, EventInfo, FmuType, Instance, LogSink, Status, StatusKind, StatusValue,
 };
 
-/// Marks a pointer as one of our components.
-const COMPONENT_TAG: u64 = 0x4d53_5446_4d49_3230;
-
 struct Component {
-    tag: u64,
     instance: Instance,
 }
+
+// SAFETY: FMI 2.0 lets the importer call an instance from any thread, one call at a time; the
+// only non-Send parts are the importer's logger and environment pointers, which it gave for
+// exactly that use.
+unsafe impl Send for Component {}
+
+/// Every live instance and FMU state, behind opaque handles (see [`super::handles`]).
+static COMPONENTS: Registry<Component> = Registry::new(COMPONENT_KIND);
+static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
 
 /// The importer's logger with its environment and our instance name.
 struct CLogger {
@@ -71,15 +77,13 @@ fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// The component behind `c`, if it is one of ours.
+/// The component behind the handle `c`, if it is a live one (never for NULL, a freed instance,
+/// an FMU state or any other value).
 fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
-    if c.is_null() {
-        return None;
-    }
-    // SAFETY: non-NULL components come from fmi2Instantiate (Box<Component>); the tag check
-    // rejects pointers that were freed by us or never were ours (as far as one can).
-    let comp = unsafe { &mut *(c as *mut Component) };
-    (comp.tag == COMPONENT_TAG).then_some(comp)
+    let p = COMPONENTS.get(c as usize)?;
+    // SAFETY: the registry owns the boxed component until fmi2FreeInstance removes it, and the
+    // importer makes one call at a time on an instance (FMI 2.0), so nothing else aliases it.
+    Some(unsafe { &mut *p })
 }
 
 /// The error barrier of every function that takes a component.
@@ -237,10 +241,22 @@ pub extern "C" fn fmi2Instantiate(
             return ptr::null_mut();
         };
         match Instance::new(name, fmu_type, guid, loggingOn != 0, Box::new(sink)) {
-            Ok(instance) => Box::into_raw(Box::new(Component {
-                tag: COMPONENT_TAG,
-                instance,
-            })) as fmi2Component,
+            Ok(instance) => match COMPONENTS.insert(Box::new(Component { instance })) {
+                Some(handle) => handle as fmi2Component,
+                None => {
+                    let sink = CLogger {
+                        logger: cb.logger,
+                        env: cb.componentEnvironment,
+                        name: c_string(name),
+                    };
+                    sink.log(
+                        Status::Error,
+                        "logStatusError",
+                        "fmi2Instantiate: too many live instances (16,777,215)",
+                    );
+                    ptr::null_mut()
+                }
+            },
             Err((e, sink)) => {
                 sink.log(Status::Error, "logStatusError", &e.0);
                 ptr::null_mut()
@@ -252,14 +268,8 @@ pub extern "C" fn fmi2Instantiate(
 
 #[no_mangle]
 pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    let Some(comp) = component(c) else {
-        return;
-    };
-    comp.tag = 0;
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: created by Box::into_raw in fmi2Instantiate; the tag was cleared above.
-        drop(unsafe { Box::from_raw(c as *mut Component) });
-    }));
+    // A freed or unknown handle removes nothing: a second free cannot hit a newer instance.
+    let _ = catch_unwind(AssertUnwindSafe(|| drop(COMPONENTS.remove(c as usize))));
 }
 
 #[no_mangle]
@@ -410,14 +420,25 @@ pub extern "C" fn fmi2SetString(
 
 // ----- FMU state -----------------------------------------------------------------------------
 
-/// The FMU state behind `s`, if it is one of ours.
+/// The FMU state behind the handle `s`, if it is a live one.
 fn fmu_state<'a>(s: fmi2FMUstate) -> Option<&'a mut FmuState> {
-    if s.is_null() {
-        return None;
+    let p = STATES.get(s as usize)?;
+    // SAFETY: the registry owns the boxed state until fmi2FreeFMUstate removes it; the importer
+    // does not use one state in two calls at once.
+    Some(unsafe { &mut *p })
+}
+
+/// Registers a new FMU state; its handle, or an error when the registry is full.
+fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUstate, Status> {
+    match STATES.insert(st) {
+        Some(h) => Ok(h as fmi2FMUstate),
+        None => {
+            inst.log_error(&format!(
+                "{fname}: too many live FMU states (16,777,215); free some with fmi2FreeFMUstate"
+            ));
+            Err(Status::Error)
+        }
     }
-    // SAFETY: non-NULL states come from fmi2GetFMUstate / fmi2DeSerializeFMUstate.
-    let st = unsafe { &mut *(s as *mut FmuState) };
-    st.is_valid().then_some(st)
 }
 
 #[no_mangle]
@@ -439,7 +460,7 @@ pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate)
         };
         match inst.get_fmu_state(existing) {
             Ok(Some(new)) => {
-                *slot = Box::into_raw(new) as fmi2FMUstate;
+                *slot = tri!(new_state(inst, "fmi2GetFMUstate", new));
                 Status::Ok
             }
             Ok(None) => Status::Ok,
@@ -474,13 +495,14 @@ pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate
         if slot.is_null() {
             return Status::Ok;
         }
-        let Some(st) = fmu_state(*slot) else {
-            inst.log_error("fmi2FreeFMUstate: *FMUstate is not a state of this FMU");
+        let Some(st) = STATES.remove(*slot as usize) else {
+            inst.log_error(
+                "fmi2FreeFMUstate: *FMUstate is not a live state of this FMU (already freed, or \
+                 never returned by fmi2GetFMUstate / fmi2DeSerializeFMUstate)",
+            );
             return Status::Error;
         };
-        st.invalidate();
-        // SAFETY: created by Box::into_raw; invalidated first, so a second free is caught.
-        drop(unsafe { Box::from_raw(*slot as *mut FmuState) });
+        drop(st);
         *slot = ptr::null_mut();
         Status::Ok
     })
@@ -578,7 +600,7 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
             // Reuse the importer's existing state object.
             old.core = new.core;
         } else {
-            *slot = Box::into_raw(new) as fmi2FMUstate;
+            *slot = tri!(new_state(inst, "fmi2DeSerializeFMUstate", new));
         }
         Status::Ok
     })

@@ -3,6 +3,7 @@
 //! converts them to slices, catches panics, and calls one method of [`crate::instance::Instance`].
 
 pub mod exports;
+pub mod handles;
 pub mod recorder;
 pub mod types;
 

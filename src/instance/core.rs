@@ -495,12 +495,9 @@ where
         }
     }
 
-    pub fn exit_initialization(&mut self) -> Result<Option<String>, Rejected> {
-        self.stage
-            .params
-            .validate()
-            .map_err(|e| format!("{e}; fix it before leaving Initialization Mode"))?;
-        let warning = self.update_stability();
+    /// The integrator settings fmi2ExitInitializationMode derives from the parameters (only
+    /// fixed parameters enter them, so they hold until the next reset).
+    pub fn integrator_settings(&self) -> Settings<N> {
         let mut settings = Settings::with_nominals(
             self.method,
             self.effective_rtol(),
@@ -511,6 +508,16 @@ where
         } else {
             f64::INFINITY
         };
+        settings
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<Option<String>, Rejected> {
+        self.stage
+            .params
+            .validate()
+            .map_err(|e| format!("{e}; fix it before leaving Initialization Mode"))?;
+        let warning = self.update_stability();
+        let settings = self.integrator_settings();
         self.sync_input_signal();
         self.integrator = Integrator::new(settings, self.time, self.x);
         self.dirty = false;
@@ -726,6 +733,13 @@ where
 
     pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), Rejected> {
         self.check_len("nx", out.len())?;
+        if let Some((i, v)) = self.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "state {} = {v} is not finite at t = {}",
+                <Stage<N> as StageModel<N>>::STATE_NAMES[i],
+                self.time
+            ));
+        }
         out.copy_from_slice(self.x.as_slice());
         Ok(())
     }
@@ -743,7 +757,18 @@ where
 
     pub fn get_nominals(&self, out: &mut [f64]) -> Result<(), Rejected> {
         self.check_len("nx", out.len())?;
-        out.copy_from_slice(self.stage.state_nominals().as_slice());
+        let nominals = self.stage.state_nominals();
+        if let Some((i, v)) = nominals
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+        {
+            return Err(format!(
+                "nominal of state {} = {v} is not a finite value > 0",
+                <Stage<N> as StageModel<N>>::STATE_NAMES[i]
+            ));
+        }
+        out.copy_from_slice(nominals.as_slice());
         Ok(())
     }
 
@@ -808,7 +833,7 @@ where
 }
 
 /// Lower bound of a real parameter (strict where the model needs it).
-fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
+pub(crate) fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
     let Some((_, bound)) = PARAM_BOUNDS.iter().find(|(n, _)| *n == name) else {
         return Ok(());
     };

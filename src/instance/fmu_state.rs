@@ -5,9 +5,15 @@
 //! (1 alpha, 2 beta), fmuType u8 (0 ME, 1 CS), 2 reserved zero bytes, payload length u64, the
 //! MessagePack payload (self-describing, so the integrator's own serde forms work; exact for
 //! every f64), and an FNV-1a 64 checksum of everything before it.
+//!
+//! The checksum only catches corruption: anyone can recompute it. So a decoded state is then
+//! checked as strictly as the API checks what it is given ([`check_core`]): a buffer is
+//! accepted only if a sequence of valid calls could have produced it.
 
-use super::{AnyCore, FmuType};
-use crate::model::System;
+use super::core::{check_bound, Core};
+use super::variables::{self, VR_REL_TOL};
+use super::{AnyCore, FmiState, FmuType};
+use crate::model::{Inputs, Stage, StageModel, System, PARAM_BOUNDS};
 
 pub const MAGIC: [u8; 8] = *b"MSTAGE\r\n";
 pub const FORMAT_VERSION: u32 = 1;
@@ -139,5 +145,144 @@ pub fn deserialize(bytes: &[u8], system: System, fmu_type: FmuType) -> Result<An
     if core.system() != system || core.fmu_type() != fmu_type {
         return Err("serialized state does not match its header".into());
     }
+    let mut core = core;
+    match &mut core {
+        AnyCore::Alpha(c) => check_core(c),
+        AnyCore::Beta(c) => check_core(c),
+    }
+    .map_err(|e| format!("serialized state refused: {e}"))?;
     Ok(core)
+}
+
+fn finite_inputs(u: &Inputs) -> bool {
+    u.to_array().iter().all(|v| v.is_finite())
+}
+
+/// Whether `c` is a state that valid calls could have produced; recomputes what is derived
+/// (the stability verdict) instead of trusting it. The integrator must be the fresh one before
+/// initialization, and consistent after it; its last step is recomputed where it is used next
+/// (Co-Simulation between steps). In the Error state only fmi2Reset or another state can
+/// follow, so the integrator a failed step left is not checked.
+pub fn check_core<const N: usize>(c: &mut Core<N>) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
+    use FmiState::*;
+    let before_init = matches!(c.state, Instantiated | InitializationMode);
+    let cs = c.fmu_type == FmuType::CoSimulation;
+    match (c.state, cs) {
+        (EventMode | ContinuousTimeMode, true) | (StepComplete, false) => {
+            return Err(format!(
+                "state {:?} does not exist in {:?}",
+                c.state, c.fmu_type
+            ));
+        }
+        _ => {}
+    }
+    // Parameters: each as fmi2SetReal checks it, the whole set as fmi2ExitInitializationMode
+    // does once past it.
+    let p = &c.stage.params;
+    for (name, _) in PARAM_BOUNDS {
+        let v = p.get(name).unwrap_or(f64::NAN);
+        if !v.is_finite() {
+            return Err(format!(
+                "parameter {name} = {v}: allowed are finite values only"
+            ));
+        }
+        check_bound(name, v)?;
+    }
+    if !before_init {
+        p.validate().map_err(|e| e.to_string())?;
+    }
+    if let Some(v) = variables::find(c.system(), VR_REL_TOL) {
+        let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
+        if !(lo..=hi).contains(&c.rel_tol) {
+            return Err(format!(
+                "rel_tol = {}: allowed is {lo:e} <= rel_tol <= {hi}",
+                c.rel_tol
+            ));
+        }
+    }
+    if !(c.max_step.is_finite() && c.max_step >= 0.0) {
+        return Err(format!(
+            "max_step = {}: allowed is max_step >= 0 (0: no limit)",
+            c.max_step
+        ));
+    }
+    if let Some(tol) = c.setup_tolerance {
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(format!("tolerance = {tol}: allowed is a finite value > 0"));
+        }
+    }
+    if !(c.time.is_finite() && c.last_successful_time.is_finite()) {
+        return Err(format!(
+            "time = {}, last successful time = {}: allowed are finite times",
+            c.time, c.last_successful_time
+        ));
+    }
+    if cs && c.last_successful_time.to_bits() != c.time.to_bits() {
+        return Err(format!(
+            "last successful time {} differs from the time {}",
+            c.last_successful_time, c.time
+        ));
+    }
+    if let Some(stop) = c.stop_time {
+        let slack = 1e-9 * stop.abs().max(c.time.abs());
+        if !stop.is_finite() || (cs && c.time > stop + slack) {
+            return Err(format!(
+                "stopTime = {stop}: allowed is a finite time, not before the time {}",
+                c.time
+            ));
+        }
+    }
+    if let Some((i, v)) = c.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(format!(
+            "state {} = {v}: allowed are finite values only",
+            <Stage<N> as StageModel<N>>::STATE_NAMES[i]
+        ));
+    }
+    if !(finite_inputs(&c.inputs) && finite_inputs(&c.slopes)) {
+        return Err("an input or input derivative is not finite".into());
+    }
+    if !cs && c.slopes != Inputs::default() {
+        return Err("input derivatives in a Model Exchange state".into());
+    }
+    // The input signal of the model is the inputs held from the current time on; after a step
+    // with input derivatives it still carries their slopes until the next step restarts.
+    let sig = &c.stage.input;
+    let slope_ok = sig.slope == c.slopes
+        || (cs && c.dirty && c.slopes == Inputs::default() && finite_inputs(&sig.slope));
+    if sig.t0.to_bits() != c.time.to_bits() || sig.value != c.inputs || !slope_ok {
+        return Err("the model's input signal differs from the inputs".into());
+    }
+    // Derived: recomputed, never taken from the buffer.
+    if !before_init || c.stability.is_some() {
+        let _ = c.update_stability();
+    }
+    if before_init {
+        // fmi2Instantiate and fmi2Reset create it; nothing touches it before initialization.
+        if c.integrator != Core::<N>::new(c.fmu_type).integrator {
+            return Err("an integrator state before initialization".into());
+        }
+        return Ok(());
+    }
+    if c.state != Error {
+        let expected = c.integrator_settings();
+        if *c.integrator.settings() != expected {
+            return Err(format!(
+                "its integrator settings are not the ones the parameters give (rel_tol, \
+                 max_step, solver, nominals, at most {} internal steps per doStep)",
+                expected.max_steps
+            ));
+        }
+        if cs && c.state == StepComplete {
+            c.integrator
+                .check_restored(&c.stage, c.time, &c.x, !c.dirty)?;
+        } else {
+            // Not used again (ME, Terminated): only its own consistency.
+            let (t, x) = (c.integrator.t(), c.integrator.state());
+            c.integrator.check_restored(&c.stage, t, &x, false)?;
+        }
+    }
+    Ok(())
 }

@@ -585,6 +585,13 @@ impl Instance {
             } else {
                 Status::Ok
             })),
+            ("fmi2GetRealStatus", StatusKind::LastSuccessfulTime) if !last.is_finite() => {
+                self.log_error(&format!(
+                    "{}: fmi2LastSuccessfulTime = {last} is not finite",
+                    f.name
+                ));
+                return Err(Status::Error);
+            }
             ("fmi2GetRealStatus", StatusKind::LastSuccessfulTime) => Some(StatusValue::Real(last)),
             ("fmi2GetBooleanStatus", StatusKind::Terminated) => Some(StatusValue::Boolean(false)),
             _ => None,
