@@ -40,9 +40,14 @@ impl Spectrum {
 }
 
 /// Scales row `i` by `1/f` and column `i` by `f` until row and column norms are comparable
-/// (Parlett-Reinsch balancing, radix 2, so no rounding is introduced).
-pub fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
+/// (Parlett-Reinsch balancing, radix 2, so no rounding is introduced). Returns `false` when a
+/// row or column sum overflows (entries near the largest double): the scaling loops would not
+/// end, and no eigenvalue of such a matrix can be trusted.
+pub fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) -> bool {
     const RADIX: f64 = 2.0;
+    // Each scaling step moves `c` by a factor 4: from the smallest subnormal to the largest
+    // double takes 1075 of them.
+    const MAX_SCALINGS: u32 = 1100;
     for _sweep in 0..64 {
         let mut converged = true;
         for i in 0..N {
@@ -54,20 +59,29 @@ pub fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
                     r += a[(i, j)].abs();
                 }
             }
+            if !(c.is_finite() && r.is_finite() && (c + r).is_finite()) {
+                return false;
+            }
             if c == 0.0 || r == 0.0 {
                 continue;
             }
             let s = c + r;
             let mut f = 1.0;
             let mut g = r / RADIX;
-            while c < g {
+            let mut n = 0;
+            while c < g && n < MAX_SCALINGS {
                 f *= RADIX;
                 c *= RADIX * RADIX;
+                n += 1;
             }
             g = r * RADIX;
-            while c > g {
+            while c > g && n < 2 * MAX_SCALINGS {
                 f /= RADIX;
                 c /= RADIX * RADIX;
+                n += 1;
+            }
+            if !(c.is_finite() && f.is_finite() && f > 0.0) {
+                return false;
             }
             if (c + r) / f < 0.95 * s {
                 converged = false;
@@ -81,6 +95,7 @@ pub fn balance<const N: usize>(a: &mut SMatrix<f64, N, N>) {
             break;
         }
     }
+    true
 }
 
 /// Square sizes for which [`spectrum`] exists (the Schur decomposition needs concrete
@@ -120,7 +135,11 @@ where
         });
     }
     let mut m = *a;
-    balance(&mut m);
+    if !balance(&mut m) || !m.iter().all(|x| x.is_finite()) {
+        return Err(AnalysisError::NumericalFailure {
+            reason: "the Jacobian's row or column sums overflow for these parameter values",
+        });
+    }
     let mut values = match hessenberg_qr(&m) {
         Some(v) => v,
         None => Sizes::schur_eigenvalues(m).ok_or(AnalysisError::NumericalFailure {

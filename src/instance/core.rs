@@ -21,6 +21,12 @@ pub const DEFAULT_REL_TOL: f64 = 1e-6;
 /// Relative tolerance on time comparisons (communication point, stop time).
 const TIME_RTOL: f64 = 1e-9;
 
+/// Most internal steps one fmi2DoStep may take; more end the call with fmi2Error and a message
+/// naming this limit. It bounds the time of one call for any parameter values (the costliest
+/// internal step, Rodas5P on System beta, takes a few microseconds); with the default settings
+/// 1 ms takes about ten internal steps, so a communication step of minutes still fits.
+pub const MAX_INTERNAL_STEPS_PER_DO_STEP: u64 = 100_000;
+
 /// Everything that makes up the instance's state; cloned for `fmi2GetFMUstate` and serialized
 /// for `fmi2SerializeFMUstate`.
 #[derive(Clone, Serialize, Deserialize)]
@@ -508,6 +514,7 @@ where
         } else {
             f64::INFINITY
         };
+        settings.max_steps = MAX_INTERNAL_STEPS_PER_DO_STEP;
         settings
     }
 
