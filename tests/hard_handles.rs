@@ -15,6 +15,9 @@ use motion_stage as _;
 
 const MODELS: [&str; 2] = ["MotionStageAlpha", "MotionStageBeta"];
 
+/// One use of a handle, returning the status.
+type Use<'a> = Box<dyn Fn() -> i32 + 'a>;
+
 fn get_state(f: &Fmu) -> FmuState {
     let mut s: FmuState = ptr::null_mut();
     assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, OK);
@@ -47,7 +50,7 @@ fn stale_fmu_states_are_refused_after_reuse() {
             assert!(s.is_null(), "fmi2FreeFMUstate sets the handle to NULL");
             let live = get_state(&f);
             // Every use of the old handle is refused and logged; the live state is untouched.
-            let uses: [(&str, Box<dyn Fn() -> i32>); 5] = [
+            let uses: [(&str, Use); 5] = [
                 (
                     "free",
                     Box::new(|| {
