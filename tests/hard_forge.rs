@@ -15,8 +15,9 @@
 //!   for bit; only fields of the step size history (the step size controller's memory, the
 //!   stiffness counters, the step counters, the restart flags), for which every checked value
 //!   is one a run can reach, may instead give results within the integrator's tolerance; and
-//!   the arguments of fmi2SetupExperiment (tolerance, stop time), which no variable shows, may
-//!   give another experiment's results (still checked for the properties above).
+//!   what the importer set that no variable shows (the tolerance and stop time of
+//!   fmi2SetupExperiment, pending input derivatives) may give another experiment's results
+//!   (still checked for the properties above).
 //!
 //! Then `FORGE_RANDOM` (default 600) buffers with 2 to 4 random edits at once.
 //! `cargo test --test hard_forge -- --nocapture`; long run:
@@ -425,7 +426,7 @@ fn edits(v: &V, node: bool, strings: &BTreeSet<String>) -> Vec<(String, V)> {
 /// Fields whose every accepted value is one a run can reach with the same visible variables:
 /// they steer the step sizes, so the continuation may differ within the tolerance.
 fn history_field(name: &str) -> bool {
-    const HISTORY: [&str; 15] = [
+    const HISTORY: [&str; 14] = [
         ".dirty",
         ".integrator.h",
         ".integrator.err_old",
@@ -440,7 +441,6 @@ fn history_field(name: &str) -> bool {
         ".integrator.stats",
         ".integrator.f_valid",
         ".integrator.fxn",
-        ".stage.input.slope",
     ];
     HISTORY.iter().any(|h| {
         name.find(h)
@@ -448,11 +448,18 @@ fn history_field(name: &str) -> bool {
     })
 }
 
-/// Arguments of fmi2SetupExperiment, which no variable shows.
+/// What the importer gave that no variable shows: the arguments of fmi2SetupExperiment and the
+/// input derivatives of fmi2SetRealInputDerivatives.
 fn experiment_field(name: &str) -> bool {
-    [".setup_tolerance", ".stop_time", ".rel_tol_set"]
-        .iter()
-        .any(|e| name.ends_with(e))
+    [
+        ".setup_tolerance",
+        ".stop_time",
+        ".rel_tol_set",
+        ".slopes",
+        ".stage.input.slope",
+    ]
+    .iter()
+    .any(|e| name.contains(e))
 }
 
 // --------------------------------------------------------------------- honest states, checks
@@ -945,8 +952,9 @@ fn try_buffer(
         // restart discards them. The results must still agree within the tolerance.
         t.within_tolerance += 1;
     } else if edited.iter().any(|n| experiment_field(n)) {
-        // Another fmi2SetupExperiment (tolerance, stop time) than the honest run's: a state
-        // that valid calls give with the same variables, continuing soundly (checked above).
+        // Another fmi2SetupExperiment (tolerance, stop time) or other input derivatives than
+        // the honest run's: a state that valid calls give with the same variables, continuing
+        // soundly (checked above).
         t.other_experiment += 1;
     } else {
         let mut worst = (0.0, 0, 0, 0.0, 0.0);

@@ -7,6 +7,8 @@
 //! 24..28 the kind, bits 28.. the slot's generation (wrapping; a stale handle could only match
 //! again after 2^36 reuses of its slot on 64-bit targets, 16 on 32-bit ones).
 
+use std::ptr;
+use std::sync::atomic::{AtomicPtr, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 const INDEX_BITS: u32 = 24;
@@ -14,97 +16,151 @@ const KIND_BITS: u32 = 4;
 const GEN_SHIFT: u32 = INDEX_BITS + KIND_BITS;
 const INDEX_MASK: usize = (1 << INDEX_BITS) - 1;
 const GEN_MASK: usize = usize::MAX >> GEN_SHIFT;
+/// Slots come in segments that are never moved or freed while the registry lives, so a lookup
+/// reads them without a lock.
+const SEG_BITS: u32 = 12;
+const SEG_LEN: usize = 1 << SEG_BITS;
+const SEGMENTS: usize = 1 << (INDEX_BITS - SEG_BITS);
 
 /// The kind bits of each registry, so that a state handle is never taken for a component.
 pub const COMPONENT_KIND: usize = 0x5;
 pub const STATE_KIND: usize = 0xA;
 
 struct Slot<T> {
-    generation: usize,
-    item: Option<Box<T>>,
+    generation: AtomicUsize,
+    item: AtomicPtr<T>,
 }
 
-/// Objects behind handles. The lock is held only to look a handle up or to insert / remove;
-/// the object itself is used without it (FMI 2.0 forbids concurrent calls on one instance).
+/// Objects behind handles. A lookup is three loads and no lock (it runs on every call, so it
+/// must cost nothing next to a doStep); inserting and removing take the lock. FMI 2.0 forbids
+/// concurrent calls on one instance, so an object is never removed while it is being used.
 pub struct Registry<T> {
     kind: usize,
-    inner: Mutex<Inner<T>>,
+    segments: [AtomicPtr<Slot<T>>; SEGMENTS],
+    alloc: Mutex<Alloc>,
 }
 
-struct Inner<T> {
-    slots: Vec<Slot<T>>,
+struct Alloc {
+    /// Slots used so far (the next fresh index).
+    len: usize,
     free: Vec<usize>,
 }
 
-impl<T> Registry<T> {
+impl<T: Send> Registry<T> {
     pub const fn new(kind: usize) -> Self {
         Self {
             kind,
-            inner: Mutex::new(Inner {
-                slots: Vec::new(),
+            segments: [const { AtomicPtr::new(ptr::null_mut()) }; SEGMENTS],
+            alloc: Mutex::new(Alloc {
+                len: 0,
                 free: Vec::new(),
             }),
         }
     }
 
-    fn lock(&self) -> std::sync::MutexGuard<'_, Inner<T>> {
-        // A panic while holding the lock cannot leave the registry inconsistent (every update
-        // is a single assignment), so a poisoned lock is used as is.
-        self.inner.lock().unwrap_or_else(|e| e.into_inner())
+    fn lock(&self) -> std::sync::MutexGuard<'_, Alloc> {
+        // Every update under the lock is a single push, pop or increment: a panic cannot leave
+        // it inconsistent, so a poisoned lock is used as is.
+        self.alloc.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     fn handle(&self, index: usize, generation: usize) -> usize {
         ((generation & GEN_MASK) << GEN_SHIFT) | (self.kind << INDEX_BITS) | (index + 1)
     }
 
-    /// The slot index of `handle` if it names a live object of this registry.
-    fn index(&self, inner: &Inner<T>, handle: usize) -> Option<usize> {
+    /// The slot of `index`, if its segment exists.
+    fn slot(&self, index: usize) -> Option<&Slot<T>> {
+        let seg = self
+            .segments
+            .get(index >> SEG_BITS)?
+            .load(Ordering::Acquire);
+        if seg.is_null() {
+            return None;
+        }
+        // SAFETY: a non-NULL segment is an array of SEG_LEN slots that lives as long as `self`.
+        Some(unsafe { &*seg.add(index & (SEG_LEN - 1)) })
+    }
+
+    /// The slot of `handle` if it names a live object of this registry.
+    fn live(&self, handle: usize) -> Option<(usize, &Slot<T>)> {
         let index = (handle & INDEX_MASK).checked_sub(1)?;
-        let kind = (handle >> INDEX_BITS) & ((1 << KIND_BITS) - 1);
-        let slot = inner.slots.get(index)?;
-        (kind == self.kind
-            && handle >> GEN_SHIFT == slot.generation & GEN_MASK
-            && slot.item.is_some())
-        .then_some(index)
+        if (handle >> INDEX_BITS) & ((1 << KIND_BITS) - 1) != self.kind {
+            return None;
+        }
+        let slot = self.slot(index)?;
+        let generation = slot.generation.load(Ordering::Acquire);
+        (handle >> GEN_SHIFT == generation & GEN_MASK).then_some((index, slot))
     }
 
     /// Stores `item` and returns its handle; `None` when all slots are in use.
     pub fn insert(&self, item: Box<T>) -> Option<usize> {
-        let mut inner = self.lock();
-        let index = match inner.free.pop() {
+        let mut alloc = self.lock();
+        let index = match alloc.free.pop() {
             Some(i) => i,
-            None if inner.slots.len() < INDEX_MASK => {
-                inner.slots.push(Slot {
-                    generation: 0,
-                    item: None,
-                });
-                inner.slots.len() - 1
+            None if alloc.len < INDEX_MASK => {
+                let i = alloc.len;
+                let seg = &self.segments[i >> SEG_BITS];
+                if seg.load(Ordering::Acquire).is_null() {
+                    let slots: Box<[Slot<T>]> = (0..SEG_LEN)
+                        .map(|_| Slot {
+                            generation: AtomicUsize::new(0),
+                            item: AtomicPtr::new(ptr::null_mut()),
+                        })
+                        .collect();
+                    seg.store(Box::into_raw(slots) as *mut Slot<T>, Ordering::Release);
+                }
+                alloc.len += 1;
+                i
             }
             None => return None,
         };
-        let slot = &mut inner.slots[index];
-        slot.item = Some(item);
-        let generation = slot.generation;
-        Some(self.handle(index, generation))
+        let slot = self.slot(index)?;
+        slot.item.store(Box::into_raw(item), Ordering::Release);
+        Some(self.handle(index, slot.generation.load(Ordering::Acquire)))
     }
 
     /// The object behind `handle`, if it is live. The pointer stays valid until the object is
     /// removed (it is boxed, and the box never moves).
     pub fn get(&self, handle: usize) -> Option<*mut T> {
-        let mut inner = self.lock();
-        let index = self.index(&inner, handle)?;
-        inner.slots[index].item.as_mut().map(|b| &mut **b as *mut T)
+        let (_, slot) = self.live(handle)?;
+        let p = slot.item.load(Ordering::Acquire);
+        (!p.is_null()).then_some(p)
     }
 
     /// Takes the object out; its handle (and every older one of the slot) is dead from now on.
     pub fn remove(&self, handle: usize) -> Option<Box<T>> {
-        let mut inner = self.lock();
-        let index = self.index(&inner, handle)?;
-        let slot = &mut inner.slots[index];
-        slot.generation = slot.generation.wrapping_add(1);
-        let item = slot.item.take();
-        inner.free.push(index);
-        item
+        let mut alloc = self.lock();
+        let (index, slot) = self.live(handle)?;
+        let p = slot.item.swap(ptr::null_mut(), Ordering::AcqRel);
+        if p.is_null() {
+            return None;
+        }
+        slot.generation.fetch_add(1, Ordering::AcqRel);
+        alloc.free.push(index);
+        // SAFETY: `p` came from Box::into_raw in `insert` and was taken out of its slot above,
+        // so no other remove can return it.
+        Some(unsafe { Box::from_raw(p) })
+    }
+}
+
+impl<T> Drop for Registry<T> {
+    fn drop(&mut self) {
+        for seg in &self.segments {
+            let seg = seg.swap(ptr::null_mut(), Ordering::AcqRel);
+            if seg.is_null() {
+                continue;
+            }
+            // SAFETY: made from a Box<[Slot<T>]> of SEG_LEN slots in `insert`; with `&mut self`
+            // no lookup can hold a slot.
+            let slots = unsafe { Box::from_raw(ptr::slice_from_raw_parts_mut(seg, SEG_LEN)) };
+            for s in slots.iter() {
+                let p = s.item.load(Ordering::Acquire);
+                if !p.is_null() {
+                    // SAFETY: a live item, from Box::into_raw in `insert`.
+                    drop(unsafe { Box::from_raw(p) });
+                }
+            }
+        }
     }
 }
 

@@ -244,8 +244,9 @@ where
     if !(finite_inputs(&c.inputs) && finite_inputs(&c.slopes)) {
         return Err("an input or input derivative is not finite".into());
     }
-    if !cs && c.slopes != Inputs::default() {
-        return Err("input derivatives in a Model Exchange state".into());
+    if c.slopes != Inputs::default() && !(cs && c.dirty) {
+        // fmi2SetRealInputDerivatives marks the step to come as a restart.
+        return Err("input derivatives pending without a restart of the integrator".into());
     }
     // The input signal of the model is the inputs held from the current time on; after a step
     // with input derivatives it still carries their slopes until the next step restarts.
