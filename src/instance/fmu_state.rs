@@ -18,35 +18,20 @@ use crate::model::{Inputs, Stage, StageModel, System, PARAM_BOUNDS};
 pub const MAGIC: [u8; 8] = *b"MSTAGE\r\n";
 pub const FORMAT_VERSION: u32 = 1;
 const HEADER: usize = 8 + 4 + 1 + 1 + 2 + 8;
-const TAG: u64 = 0x4d53_5441_4745_5354;
 
-/// What an `fmi2FMUstate` pointer points to.
+/// What an `fmi2FMUstate` handle stands for (the handle itself is checked in [`crate::fmi2`]).
 #[derive(Clone)]
 pub struct FmuState {
-    /// Checked before use, to reject pointers that are not ours.
-    tag: u64,
     pub core: AnyCore,
 }
 
 impl FmuState {
     pub fn new(core: AnyCore) -> Self {
-        Self { tag: TAG, core }
-    }
-
-    /// Clears the tag before the memory is freed, so a second free is detected.
-    pub fn invalidate(&mut self) {
-        self.tag = 0;
-    }
-
-    pub fn is_valid(&self) -> bool {
-        self.tag == TAG
+        Self { core }
     }
 
     /// Whether this state can be restored into `target` (same system and interface).
     pub fn check_fits(&self, target: &AnyCore) -> Result<(), String> {
-        if !self.is_valid() {
-            return Err("the FMU state pointer does not point to a state of this FMU".into());
-        }
         if self.core.system() != target.system() || self.core.fmu_type() != target.fmu_type() {
             return Err(format!(
                 "the FMU state belongs to {:?}/{:?}, this instance is {:?}/{:?}",
