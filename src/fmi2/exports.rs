@@ -14,7 +14,7 @@ use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::handles::{Registry, COMPONENT_KIND, STATE_KIND};
+use super::handles::{Registry, CAPACITY, COMPONENT_KIND, STATE_KIND};
 use super::types::*;
 use crate::instance::fmu_state::FmuState;
 use crate::instance::{
@@ -252,7 +252,7 @@ pub extern "C" fn fmi2Instantiate(
                     sink.log(
                         Status::Error,
                         "logStatusError",
-                        "fmi2Instantiate: too many live instances (16,777,215)",
+                        &format!("fmi2Instantiate: too many live instances ({CAPACITY})"),
                     );
                     ptr::null_mut()
                 }
@@ -434,7 +434,7 @@ fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUs
         Some(h) => Ok(h as fmi2FMUstate),
         None => {
             inst.log_error(&format!(
-                "{fname}: too many live FMU states (16,777,215); free some with fmi2FreeFMUstate"
+                "{fname}: too many live FMU states ({CAPACITY}); free some with fmi2FreeFMUstate"
             ));
             Err(Status::Error)
         }

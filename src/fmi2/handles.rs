@@ -22,6 +22,9 @@ const SEG_BITS: u32 = 12;
 const SEG_LEN: usize = 1 << SEG_BITS;
 const SEGMENTS: usize = 1 << (INDEX_BITS - SEG_BITS);
 
+/// Most objects one registry holds at a time.
+pub const CAPACITY: usize = INDEX_MASK;
+
 /// The kind bits of each registry, so that a state handle is never taken for a component.
 pub const COMPONENT_KIND: usize = 0x5;
 pub const STATE_KIND: usize = 0xA;

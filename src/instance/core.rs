@@ -22,9 +22,8 @@ pub const DEFAULT_REL_TOL: f64 = 1e-6;
 const TIME_RTOL: f64 = 1e-9;
 
 /// Most internal steps one fmi2DoStep may take; more end the call with fmi2Error and a message
-/// naming this limit. It bounds the time of one call for any parameter values (the costliest
-/// internal step, Rodas5P on System beta, takes a few microseconds); with the default settings
-/// 1 ms takes about ten internal steps, so a communication step of minutes still fits.
+/// naming this limit. It bounds the time of one call for any parameter values (docs/
+/// RELIABILITY.md, section 8); the solver's own default (1e6) is for long runs of the Rust API.
 pub const MAX_INTERNAL_STEPS_PER_DO_STEP: u64 = 100_000;
 
 /// Everything that makes up the instance's state; cloned for `fmi2GetFMUstate` and serialized
