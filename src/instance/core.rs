@@ -21,6 +21,11 @@ pub const DEFAULT_REL_TOL: f64 = 1e-6;
 /// Relative tolerance on time comparisons (communication point, stop time).
 const TIME_RTOL: f64 = 1e-9;
 
+/// Most internal steps one fmi2DoStep may take; more end the call with fmi2Error and a message
+/// naming this limit. It bounds the time of one call for any parameter values (docs/
+/// RELIABILITY.md, section 8); the solver's own default (1e6) is for long runs of the Rust API.
+pub const MAX_INTERNAL_STEPS_PER_DO_STEP: u64 = 100_000;
+
 /// Everything that makes up the instance's state; cloned for `fmi2GetFMUstate` and serialized
 /// for `fmi2SerializeFMUstate`.
 #[derive(Clone, Serialize, Deserialize)]
@@ -495,12 +500,9 @@ where
         }
     }
 
-    pub fn exit_initialization(&mut self) -> Result<Option<String>, Rejected> {
-        self.stage
-            .params
-            .validate()
-            .map_err(|e| format!("{e}; fix it before leaving Initialization Mode"))?;
-        let warning = self.update_stability();
+    /// The integrator settings fmi2ExitInitializationMode derives from the parameters (only
+    /// fixed parameters enter them, so they hold until the next reset).
+    pub fn integrator_settings(&self) -> Settings<N> {
         let mut settings = Settings::with_nominals(
             self.method,
             self.effective_rtol(),
@@ -511,6 +513,17 @@ where
         } else {
             f64::INFINITY
         };
+        settings.max_steps = MAX_INTERNAL_STEPS_PER_DO_STEP;
+        settings
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<Option<String>, Rejected> {
+        self.stage
+            .params
+            .validate()
+            .map_err(|e| format!("{e}; fix it before leaving Initialization Mode"))?;
+        let warning = self.update_stability();
+        let settings = self.integrator_settings();
         self.sync_input_signal();
         self.integrator = Integrator::new(settings, self.time, self.x);
         self.dirty = false;
@@ -726,6 +739,13 @@ where
 
     pub fn get_continuous_states(&self, out: &mut [f64]) -> Result<(), Rejected> {
         self.check_len("nx", out.len())?;
+        if let Some((i, v)) = self.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "state {} = {v} is not finite at t = {}",
+                <Stage<N> as StageModel<N>>::STATE_NAMES[i],
+                self.time
+            ));
+        }
         out.copy_from_slice(self.x.as_slice());
         Ok(())
     }
@@ -743,7 +763,18 @@ where
 
     pub fn get_nominals(&self, out: &mut [f64]) -> Result<(), Rejected> {
         self.check_len("nx", out.len())?;
-        out.copy_from_slice(self.stage.state_nominals().as_slice());
+        let nominals = self.stage.state_nominals();
+        if let Some((i, v)) = nominals
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+        {
+            return Err(format!(
+                "nominal of state {} = {v} is not a finite value > 0",
+                <Stage<N> as StageModel<N>>::STATE_NAMES[i]
+            ));
+        }
+        out.copy_from_slice(nominals.as_slice());
         Ok(())
     }
 
@@ -808,7 +839,7 @@ where
 }
 
 /// Lower bound of a real parameter (strict where the model needs it).
-fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
+pub(crate) fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
     let Some((_, bound)) = PARAM_BOUNDS.iter().find(|(n, _)| *n == name) else {
         return Ok(());
     };
