@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MotionStageAlpha" guid="{61b29dab-b9fc-8c1d-aa50-2d58a293fc82}" description="Precision motion stage with LuGre friction, PID + feedforward (System alpha: conventional stage, one body)" version="0.1.0" license="MIT" generationTool="motion-stage fmu-build 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MotionStageAlpha" guid="{d7ee9931-1ace-880b-bd91-b5b3b97106c2}" description="Precision motion stage with LuGre friction, PID + feedforward (System alpha: conventional stage, one body)" author="The motion-stage authors" version="0.1.0" copyright="Copyright (c) 2026 The motion-stage authors; MIT license" license="MIT" generationTool="motion-stage fmu-build 0.1.0" generationDateAndTime="2026-12-15T00:00:00Z" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="MotionStageAlpha" needsExecutionTool="false" completedIntegratorStepNotNeeded="true" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="MotionStageAlpha" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="true" maxOutputDerivativeOrder="1" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
@@ -58,7 +58,7 @@
   <LogCategories>
     <Category name="logStatusError" description="errors: invalid calls, values, failed steps"/>
     <Category name="logStatusWarning" description="warnings, e.g. no slipping equilibrium for the stability analysis"/>
-    <Category name="logCalls" description="every FMI function call"/>
+    <Category name="logCalls" description="every FMI function call; only when named in fmi2SetDebugLogging"/>
     <Category name="logEvents" description="initialization, parameter retuning and state restoration"/>
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="2" tolerance="1e-6" stepSize="0.001"/>
@@ -102,6 +102,9 @@
     <ScalarVariable name="reference_source" valueReference="15" description="internal_ramp: r = v_r t; external: inputs r, r_dot, r_ddot" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="ReferenceSource" start="1"/>
     </ScalarVariable>
+    <ScalarVariable name="reference_source_int" valueReference="25" description="reference_source as an Integer, for importers without enumerations (the same value; a non-default value set through either form wins over the default set through the other): 1 = internal_ramp, 2 = external" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
     <ScalarVariable name="use_internal_controller" valueReference="16" description="false: plant only, F_ext is the whole actuator force" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
@@ -110,6 +113,9 @@
     </ScalarVariable>
     <ScalarVariable name="solver" valueReference="18" description="internal integrator (Co-Simulation)" causality="parameter" variability="fixed" initial="exact">
       <Enumeration declaredType="SolverMethod" start="1"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver_int" valueReference="26" description="solver as an Integer, for importers without enumerations (the same value; a non-default value set through either form wins over the default set through the other): 1 = auto, 2 = dopri5, 3 = rodas5p" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="rel_tol" valueReference="19" description="relative tolerance of the internal integrator (Co-Simulation); absolute tolerance = rel_tol * nominal" causality="parameter" variability="fixed" initial="exact">
       <Real min="1e-12" max="0.1" start="1e-6"/>
@@ -142,16 +148,16 @@
       <Real unit="m.s" nominal="0.001" start="0"/>
     </ScalarVariable>
     <ScalarVariable name="der(q_t)" valueReference="41" description="derivative of q_t" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" derivative="23"/>
-    </ScalarVariable>
-    <ScalarVariable name="der(v_t)" valueReference="42" description="derivative of v_t" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="24"/>
-    </ScalarVariable>
-    <ScalarVariable name="der(z)" valueReference="45" description="derivative of z" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" derivative="25"/>
     </ScalarVariable>
+    <ScalarVariable name="der(v_t)" valueReference="42" description="derivative of v_t" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="26"/>
+    </ScalarVariable>
+    <ScalarVariable name="der(z)" valueReference="45" description="derivative of z" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="27"/>
+    </ScalarVariable>
     <ScalarVariable name="der(e_int)" valueReference="46" description="derivative of e_int" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m" derivative="26"/>
+      <Real unit="m" derivative="28"/>
     </ScalarVariable>
     <ScalarVariable name="r_ref" valueReference="51" description="reference in use" causality="output" variability="continuous" initial="calculated">
       <Real unit="m" displayUnit="mm"/>
@@ -177,25 +183,23 @@
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="23" dependencies="23"/>
-      <Unknown index="24" dependencies="24"/>
       <Unknown index="25" dependencies="25"/>
       <Unknown index="26" dependencies="26"/>
-      <Unknown index="31" dependencies="19"/>
-      <Unknown index="32" dependencies="19 23"/>
-      <Unknown index="33" dependencies="20 24"/>
-      <Unknown index="34" dependencies="24 25"/>
-      <Unknown index="35" dependencies="19 20 21 23 24 26"/>
+      <Unknown index="27" dependencies="27"/>
+      <Unknown index="28" dependencies="28"/>
+      <Unknown index="33" dependencies="21"/>
+      <Unknown index="34" dependencies="21 25"/>
+      <Unknown index="35" dependencies="22 26"/>
+      <Unknown index="36" dependencies="26 27"/>
+      <Unknown index="37" dependencies="21 22 23 25 26 28"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="27" dependencies="24"/>
-      <Unknown index="28" dependencies="19 20 21 22 23 24 25 26"/>
-      <Unknown index="29" dependencies="24 25"/>
-      <Unknown index="30" dependencies="19 23"/>
+      <Unknown index="29" dependencies="26"/>
+      <Unknown index="30" dependencies="21 22 23 24 25 26 27 28"/>
+      <Unknown index="31" dependencies="26 27"/>
+      <Unknown index="32" dependencies="21 25"/>
     </Derivatives>
     <InitialUnknowns>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
       <Unknown index="29"/>
       <Unknown index="30"/>
       <Unknown index="31"/>
@@ -205,6 +209,8 @@
       <Unknown index="35"/>
       <Unknown index="36"/>
       <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

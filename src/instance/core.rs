@@ -48,6 +48,12 @@ pub struct Core<const N: usize> {
     pub dirty: bool,
     /// `(lambda_max, linearly_stable)` for the current parameters, `None` when outdated.
     pub stability: Option<(f64, bool)>,
+    /// Per option ([`variables::EnumType::ALL`]) and form (Enumeration, Integer): the
+    /// non-default value last set through that form. It decides what a set through the other
+    /// form means; it matters only before initialization (the options are fixed parameters),
+    /// so it is not part of a serialized FMU state.
+    #[serde(skip)]
+    pub option_sets: [[Option<i32>; 2]; 2],
 }
 
 /// A rejected call: the message names the variable, the value and what is allowed.
@@ -84,6 +90,7 @@ where
             integrator: Integrator::new(settings, 0.0, x),
             dirty: true,
             stability: None,
+            option_sets: [[None; 2]; 2],
         }
     }
 
@@ -208,11 +215,10 @@ where
         for (k, &vr) in vrs.iter().enumerate() {
             let v = self.lookup(vr)?;
             out[k] = match v.slot {
-                Slot::ReferenceSource => match self.stage.options.reference_source {
-                    ReferenceSource::InternalRamp => 1,
-                    ReferenceSource::External => 2,
-                },
-                Slot::Solver => method_index(self.method),
+                Slot::ReferenceSource => {
+                    variables::reference_source_value(self.stage.options.reference_source)
+                }
+                Slot::Solver => variables::method_value(self.method),
                 _ => return Err(Self::kind_error(v, "Integer")),
             };
         }
@@ -339,16 +345,21 @@ where
                 .validate()
                 .map_err(|e| format!("rejected, the parameters would be invalid: {e}"))?;
         }
-        // Pass 2: apply.
+        // Pass 2: apply. A parameter or input set to the value it has (bit for bit: -0.0 is
+        // a change from 0.0, NaN was refused) changes nothing: no restart of the integrator,
+        // which masters that set every connected input before every step rely on.
         let mut retuned = false;
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let Some(v) = variables::find(self.system(), vr) else {
                 continue;
             };
             match v.slot {
                 Slot::Param => {
-                    let _ = self.stage.params.set(v.name, value);
-                    retuned = true;
+                    if self.stage.params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) {
+                        let _ = self.stage.params.set(v.name, value);
+                        retuned = true;
+                    }
                 }
                 Slot::RelTol => {
                     self.rel_tol = value;
@@ -357,9 +368,12 @@ where
                 Slot::MaxStep => self.max_step = value,
                 Slot::Input(i) => {
                     let mut a = self.inputs.to_array();
-                    a[i] = value;
-                    self.inputs = Inputs::from_array(a);
-                    self.dirty = true;
+                    if a[i].to_bits() != value.to_bits() {
+                        a[i] = value;
+                        self.inputs = Inputs::from_array(a);
+                        self.dirty = true;
+                        changed = true;
+                    }
                 }
                 Slot::State(s) => {
                     if let Some(i) = s.index(self.system()) {
@@ -369,7 +383,9 @@ where
                 _ => {}
             }
         }
-        self.sync_input_signal();
+        if changed || retuned || before_init {
+            self.sync_input_signal();
+        }
         if retuned {
             self.dirty = true;
             if before_init {
@@ -381,47 +397,61 @@ where
         Ok(None)
     }
 
+    /// Sets options through their Enumeration or Integer form. Both forms hold one value; a set
+    /// of the default through one form does not undo a non-default value set through the other
+    /// (tools that write every parameter write the untouched form's default), and two different
+    /// non-default values through the two forms are refused.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), Rejected> {
+        // Pass 1: check everything and work out the new option values, so that a rejected
+        // call changes nothing.
+        let mut sets = self.option_sets;
+        let mut chosen = [
+            variables::reference_source_value(self.stage.options.reference_source),
+            variables::method_value(self.method),
+        ];
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.lookup(vr)?;
-            let Kind::Enumeration(e) = v.kind else {
+            let (Kind::Integer | Kind::Enumeration(_), Some(e)) = (v.kind, v.option_type()) else {
                 return Err(Self::kind_error(v, "Integer"));
             };
             self.check_settable(v)?;
             let n = e.items().len() as i32;
             if !(1..=n).contains(&value) {
-                let names: Vec<String> = e
-                    .items()
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (name, _))| format!("{} = {name}", i + 1))
-                    .collect();
                 return Err(format!(
                     "{} = {value}: allowed are {}",
                     describe(v),
-                    names.join(", ")
+                    e.mapping()
                 ));
             }
-        }
-        for (&vr, &value) in vrs.iter().zip(values) {
-            let Some(v) = variables::find(self.system(), vr) else {
-                continue;
-            };
-            match v.slot {
-                Slot::ReferenceSource => {
-                    self.stage.options.reference_source = if value == 1 {
-                        ReferenceSource::InternalRamp
-                    } else {
-                        ReferenceSource::External
-                    }
+            let (k, form) = (e.index(), usize::from(v.kind == Kind::Integer));
+            let is_default = value == e.default_value();
+            if let Some(held) = sets[k][1 - form].filter(|&h| h != value) {
+                if is_default {
+                    sets[k][form] = None;
+                    continue;
                 }
-                Slot::Solver => {
-                    self.method = Method::ALL[(value - 1) as usize % Method::ALL.len()];
-                }
-                _ => {}
+                let other = variables::of_system(self.system())
+                    .find(|o| o.option_type() == Some(e) && o.kind != v.kind)
+                    .map_or_else(String::new, describe);
+                return Err(format!(
+                    "{} = {value} conflicts with {other} = {held} set before: both are forms \
+                     of one option ({}); set one of them, or both to the same value",
+                    describe(v),
+                    e.mapping()
+                ));
             }
+            sets[k][form] = (!is_default).then_some(value);
+            chosen[k] = value;
         }
-        self.dirty = true;
+        // Pass 2: apply; an option set to the value it has changes nothing.
+        let reference_source = variables::REFERENCE_SOURCES[(chosen[0] - 1) as usize];
+        let method = Method::ALL[(chosen[1] - 1) as usize];
+        self.option_sets = sets;
+        if reference_source != self.stage.options.reference_source || method != self.method {
+            self.stage.options.reference_source = reference_source;
+            self.method = method;
+            self.dirty = true;
+        }
         Ok(())
     }
 
@@ -437,15 +467,17 @@ where
             let Some(v) = variables::find(self.system(), vr) else {
                 continue;
             };
-            match v.slot {
-                Slot::UseInternalController => {
-                    self.stage.options.use_internal_controller = value != 0
-                }
-                Slot::UseFeedforward => self.stage.options.use_feedforward = value != 0,
-                _ => {}
+            let flag = match v.slot {
+                Slot::UseInternalController => &mut self.stage.options.use_internal_controller,
+                Slot::UseFeedforward => &mut self.stage.options.use_feedforward,
+                _ => continue,
+            };
+            // A set to the value it has changes nothing (the integrator continues).
+            if *flag != (value != 0) {
+                *flag = value != 0;
+                self.dirty = true;
             }
         }
-        self.dirty = true;
         Ok(())
     }
 
@@ -840,14 +872,6 @@ fn output_value(y: &crate::model::Outputs, i: usize) -> f64 {
         y.f_fi,
         y.f_control,
     ][i]
-}
-
-/// 1-based position of `m` in the `solver` enumeration.
-pub fn method_index(m: Method) -> i32 {
-    Method::ALL
-        .iter()
-        .position(|&a| a == m)
-        .map_or(1, |i| i as i32 + 1)
 }
 
 pub fn capitalized(s: System) -> &'static str {

@@ -36,17 +36,12 @@ pub fn index_html(system: System, figures: &str) -> String {
     for v in variables::of_system(system) {
         let kind = match v.kind {
             Kind::Real => "Real".to_string(),
-            Kind::Integer => "Integer".to_string(),
+            Kind::Integer => match v.option_type() {
+                Some(e) => format!("Integer ({})", e.mapping()),
+                None => "Integer".to_string(),
+            },
             Kind::Boolean => "Boolean".to_string(),
-            Kind::Enumeration(e) => {
-                let items: Vec<String> = e
-                    .items()
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (n, _))| format!("{} = {n}", i + 1))
-                    .collect();
-                format!("Enumeration ({})", items.join(", "))
-            }
+            Kind::Enumeration(e) => format!("Enumeration ({})", e.mapping()),
         };
         let causality = match v.causality {
             Causality::Parameter => "parameter",
@@ -68,6 +63,16 @@ pub fn index_html(system: System, figures: &str) -> String {
             esc(&kind),
             esc(v.unit.unwrap_or("")),
             esc(v.description)
+        ));
+    }
+    let mut categories = String::new();
+    let default_on = variables::default_log_categories();
+    for (k, (name, description)) in variables::LOG_CATEGORIES.iter().enumerate() {
+        categories.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
+            esc(name),
+            if default_on[k] { "yes" } else { "no" },
+            esc(description)
         ));
     }
     format!(
@@ -104,6 +109,28 @@ lands exactly on every communication point. <code>lambda_max</code> and
 equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d are retuned.
 With v_r = 0 there is no slipping equilibrium: a warning is logged, linearly_stable is false and
 fmi2GetReal refuses lambda_max as undefined (never fmi2OK with NaN).</p>
+
+<p>The options <code>reference_source</code> and <code>solver</code> are Enumerations and have
+Integer forms <code>reference_source_int</code> and <code>solver_int</code> with the same values,
+for importers that ignore Enumerations (libcosim). Both forms hold one value: a non-default value
+set through either wins over the default set through the other, and two different non-default
+values are refused with an error.</p>
+
+<h2>Tolerance</h2>
+<p>The internal integrator aims at a global error of about <code>rel_tol</code> relative to the
+signal ranges. Unless <code>rel_tol</code> is set, the tolerance passed to fmi2SetupExperiment
+replaces its default 1e-6 (clamped to [1e-12, 0.1]); importers that pass 1e-4 (OMSimulator,
+FMI++) therefore get results that differ from FMPy's (which passes none in Co-Simulation) at
+the 1e-4 level. For the same numbers in every importer, set <code>rel_tol</code>: an explicit
+value wins over the experiment's tolerance.</p>
+
+<h2>Logging</h2>
+<p>Errors and warnings are always passed to the logger. With loggingOn = true and no category
+named in fmi2SetDebugLogging, the categories marked "default" are logged; naming categories logs
+exactly those.</p>
+<table>
+<tr><th>category</th><th>default</th><th>what</th></tr>
+{categories}</table>
 
 <h2>Figures</h2>
 {figures}

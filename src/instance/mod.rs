@@ -266,7 +266,7 @@ impl Instance {
         Ok(Self {
             name: name.to_string(),
             logging_on,
-            categories: [true; variables::LOG_CATEGORIES.len()],
+            categories: variables::default_log_categories(),
             sink,
             core: AnyCore::new(system, fmu_type),
         })
@@ -296,13 +296,13 @@ impl Instance {
     }
 
     fn log_call(&self, f: &Func) {
-        if self.enabled(2) {
+        if self.enabled(variables::LOG_CALLS) {
             self.sink.log(Status::Ok, "logCalls", f.name);
         }
     }
 
     fn log_event(&self, message: &str) {
-        if self.enabled(3) {
+        if self.enabled(variables::LOG_EVENTS) {
             self.sink.log(Status::Ok, "logEvents", message);
         }
     }
@@ -365,7 +365,11 @@ impl Instance {
 
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Status {
         self.log_call(&func::SET_DEBUG_LOGGING);
-        let mut enabled = [categories.is_empty(); variables::LOG_CATEGORIES.len()];
+        let mut enabled = if categories.is_empty() {
+            variables::default_log_categories()
+        } else {
+            [false; variables::LOG_CATEGORIES.len()]
+        };
         for c in categories {
             match variables::LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
                 Some(i) => enabled[i] = true,

@@ -34,6 +34,13 @@ fn model_summary(system: System) -> &'static str {
     }
 }
 
+/// `author` of the model description and holder of its `copyright`.
+pub const AUTHOR: &str = "The motion-stage authors";
+
+/// `generationDateAndTime`: a fixed date, not the build time, so that the XML and with it the
+/// GUID depend only on the interface. Moved forward when the interface changes.
+pub const GENERATION_DATE: &str = "2026-12-15T00:00:00Z";
+
 /// The model description of `system` as XML text.
 pub fn model_description_xml(system: System) -> String {
     render(system, guid(system))
@@ -101,12 +108,18 @@ struct ModelDescription {
     guid: String,
     #[serde(rename = "@description")]
     description: &'static str,
+    #[serde(rename = "@author")]
+    author: &'static str,
     #[serde(rename = "@version")]
     version: &'static str,
+    #[serde(rename = "@copyright")]
+    copyright: String,
     #[serde(rename = "@license")]
     license: &'static str,
     #[serde(rename = "@generationTool")]
     generation_tool: String,
+    #[serde(rename = "@generationDateAndTime")]
+    generation_date: &'static str,
     #[serde(rename = "@variableNamingConvention")]
     naming: &'static str,
     #[serde(rename = "@numberOfEventIndicators")]
@@ -280,7 +293,7 @@ struct ScalarVariable {
     #[serde(rename = "@valueReference")]
     vr: u32,
     #[serde(rename = "@description")]
-    description: &'static str,
+    description: std::borrow::Cow<'static, str>,
     #[serde(rename = "@causality")]
     causality: &'static str,
     #[serde(rename = "@variability")]
@@ -294,7 +307,7 @@ struct ScalarVariable {
 #[derive(Serialize)]
 enum TypeElement {
     Real(RealAttributes),
-    Integer(Start),
+    Integer(IntegerAttributes),
     Boolean(Start),
     Enumeration(EnumerationAttributes),
 }
@@ -315,6 +328,16 @@ struct RealAttributes {
     start: Option<String>,
     #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
     derivative: Option<usize>,
+}
+
+#[derive(Serialize)]
+struct IntegerAttributes {
+    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
+    min: Option<i32>,
+    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
+    max: Option<i32>,
+    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
+    start: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -573,7 +596,11 @@ fn render(system: System, guid: &str) -> String {
                     derivative,
                 })
             }
-            Kind::Integer => TypeElement::Integer(Start { start }),
+            Kind::Integer => TypeElement::Integer(IntegerAttributes {
+                min: v.option_type().map(|_| 1),
+                max: v.option_type().map(|e| e.items().len() as i32),
+                start,
+            }),
             Kind::Boolean => TypeElement::Boolean(Start { start }),
             Kind::Enumeration(e) => TypeElement::Enumeration(EnumerationAttributes {
                 declared_type: e.type_name(),
@@ -583,7 +610,7 @@ fn render(system: System, guid: &str) -> String {
         scalar.push(ScalarVariable {
             name: v.name,
             vr: v.vr,
-            description: v.description,
+            description: v.full_description(),
             causality: causality_name(v.causality),
             variability: variability_name(v.variability),
             initial: match (v.causality, v.initial) {
@@ -665,9 +692,16 @@ fn render(system: System, guid: &str) -> String {
         model_name: id,
         guid: guid.to_string(),
         description: model_summary(system),
+        author: AUTHOR,
         version: env!("CARGO_PKG_VERSION"),
-        license: "MIT",
+        copyright: format!(
+            "Copyright (c) {} {AUTHOR}; {} license",
+            &GENERATION_DATE[..4],
+            env!("CARGO_PKG_LICENSE")
+        ),
+        license: env!("CARGO_PKG_LICENSE"),
         generation_tool: format!("motion-stage fmu-build {}", env!("CARGO_PKG_VERSION")),
+        generation_date: GENERATION_DATE,
         naming: "flat",
         event_indicators: 0,
         model_exchange: ModelExchange {

@@ -4,8 +4,12 @@
 //! Start values are not written here: the XML reads them from a freshly instantiated model, so
 //! the defaults live only in [`crate::model::Params`], [`crate::model::Options`] and the instance.
 
-use crate::model::System;
+use crate::model::{ReferenceSource, System};
 use crate::solver::Method;
+
+/// The reference sources in the order of the `ReferenceSource` enumeration (1-based there).
+pub const REFERENCE_SOURCES: [ReferenceSource; 2] =
+    [ReferenceSource::InternalRamp, ReferenceSource::External];
 
 /// Base type of a variable as FMI 2.0 names it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,16 +50,61 @@ impl EnumType {
     /// `(name, description)` per item, in value order 1, 2, ...
     pub fn items(self) -> Vec<(&'static str, &'static str)> {
         match self {
-            EnumType::ReferenceSource => vec![
-                ("internal_ramp", "r = v_r t"),
-                ("external", "r, r_dot, r_ddot from the inputs"),
-            ],
+            EnumType::ReferenceSource => REFERENCE_SOURCES
+                .iter()
+                .map(|r| match r {
+                    ReferenceSource::InternalRamp => ("internal_ramp", "r = v_r t"),
+                    ReferenceSource::External => ("external", "r, r_dot, r_ddot from the inputs"),
+                })
+                .collect(),
             EnumType::Solver => Method::ALL
                 .iter()
                 .map(|m| (m.name(), m.description()))
                 .collect(),
         }
     }
+
+    /// Position in [`EnumType::ALL`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The value of a freshly instantiated model (1-based item number).
+    pub fn default_value(self) -> i32 {
+        match self {
+            EnumType::ReferenceSource => {
+                reference_source_value(crate::model::Options::default().reference_source)
+            }
+            EnumType::Solver => method_value(Method::default()),
+        }
+    }
+
+    /// `"1 = a, 2 = b, ..."`: the value mapping as the XML, the documentation and the error
+    /// messages state it.
+    pub fn mapping(self) -> String {
+        self.items()
+            .iter()
+            .enumerate()
+            .map(|(i, (name, _))| format!("{} = {name}", i + 1))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// 1-based value of `r` in the `ReferenceSource` enumeration and its Integer form.
+pub fn reference_source_value(r: ReferenceSource) -> i32 {
+    REFERENCE_SOURCES
+        .iter()
+        .position(|&a| a == r)
+        .map_or(1, |i| i as i32 + 1)
+}
+
+/// 1-based value of `m` in the `SolverMethod` enumeration and its Integer form.
+pub fn method_value(m: Method) -> i32 {
+    Method::ALL
+        .iter()
+        .position(|&a| a == m)
+        .map_or(1, |i| i as i32 + 1)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -206,6 +255,24 @@ impl Variable {
 
     pub fn is_state(&self) -> bool {
         matches!(self.slot, Slot::State(_))
+    }
+
+    /// The enumerated option this variable holds, in its Enumeration or its Integer form (both
+    /// forms share the slot, so they always read the same value).
+    pub fn option_type(&self) -> Option<EnumType> {
+        match self.slot {
+            Slot::ReferenceSource => Some(EnumType::ReferenceSource),
+            Slot::Solver => Some(EnumType::Solver),
+            _ => None,
+        }
+    }
+
+    /// The description with, for the Integer form of an option, its value mapping.
+    pub fn full_description(&self) -> std::borrow::Cow<'static, str> {
+        match (self.kind, self.option_type()) {
+            (Kind::Integer, Some(e)) => format!("{}: {}", self.description, e.mapping()).into(),
+            _ => self.description.into(),
+        }
     }
 }
 
@@ -369,6 +436,8 @@ pub const VR_R: u32 = 21;
 pub const VR_R_DOT: u32 = 22;
 pub const VR_R_DDOT: u32 = 23;
 pub const VR_F_EXT: u32 = 24;
+pub const VR_REFERENCE_SOURCE_INT: u32 = 25;
+pub const VR_SOLVER_INT: u32 = 26;
 pub const VR_Q_T: u32 = 31;
 pub const VR_V_T: u32 = 32;
 pub const VR_Q_B: u32 = 33;
@@ -391,8 +460,11 @@ pub const VR_F_CONTROL: u32 = 57;
 pub const VR_LAMBDA_MAX: u32 = 61;
 pub const VR_LINEARLY_STABLE: u32 = 62;
 
-/// Every variable of both systems, in the order of the XML's `ModelVariables`.
-pub static VARIABLES: [Variable; 45] = [
+/// Every variable of both systems, in the order of the XML's `ModelVariables`. The states and
+/// their derivatives are listed in the order of the state vector of both systems (alpha's is
+/// beta's without `q_b`, `v_b`), so that `ModelStructure/Derivatives` ascends: importers such as
+/// FMI++ take the state vector to be the states in the order of the variables.
+pub static VARIABLES: [Variable; 47] = [
     param("m_t", VR_M_T, "kg", "table mass"),
     Variable {
         description: "bearing mass (alpha moves m_t + m_b as one body)",
@@ -438,6 +510,16 @@ pub static VARIABLES: [Variable; 45] = [
         ..BASE
     },
     Variable {
+        name: "reference_source_int",
+        vr: VR_REFERENCE_SOURCE_INT,
+        kind: Kind::Integer,
+        description: "reference_source as an Integer, for importers without enumerations \
+                      (the same value; a non-default value set through either form wins over \
+                      the default set through the other)",
+        slot: Slot::ReferenceSource,
+        ..BASE
+    },
+    Variable {
         name: "use_internal_controller",
         vr: VR_USE_INTERNAL_CONTROLLER,
         kind: Kind::Boolean,
@@ -458,6 +540,16 @@ pub static VARIABLES: [Variable; 45] = [
         vr: VR_SOLVER,
         kind: Kind::Enumeration(EnumType::Solver),
         description: "internal integrator (Co-Simulation)",
+        slot: Slot::Solver,
+        ..BASE
+    },
+    Variable {
+        name: "solver_int",
+        vr: VR_SOLVER_INT,
+        kind: Kind::Integer,
+        description: "solver as an Integer, for importers without enumerations (the same \
+                      value; a non-default value set through either form wins over the default \
+                      set through the other)",
         slot: Slot::Solver,
         ..BASE
     },
@@ -515,15 +607,6 @@ pub static VARIABLES: [Variable; 45] = [
         "table position",
     ),
     state(
-        "v_t",
-        VR_V_T,
-        StateVar::Vt,
-        "m/s",
-        Some("mm/s"),
-        false,
-        "table velocity",
-    ),
-    state(
         "q_b",
         VR_Q_B,
         StateVar::Qb,
@@ -531,6 +614,15 @@ pub static VARIABLES: [Variable; 45] = [
         Some("mm"),
         true,
         "bearing position",
+    ),
+    state(
+        "v_t",
+        VR_V_T,
+        StateVar::Vt,
+        "m/s",
+        Some("mm/s"),
+        false,
+        "table velocity",
     ),
     state(
         "v_b",
@@ -568,20 +660,20 @@ pub static VARIABLES: [Variable; 45] = [
         "derivative of q_t",
     ),
     derivative(
-        "der(v_t)",
-        VR_DER_V_T,
-        StateVar::Vt,
-        "m/s2",
-        false,
-        "derivative of v_t",
-    ),
-    derivative(
         "der(q_b)",
         VR_DER_Q_B,
         StateVar::Qb,
         "m/s",
         true,
         "derivative of q_b",
+    ),
+    derivative(
+        "der(v_t)",
+        VR_DER_V_T,
+        StateVar::Vt,
+        "m/s2",
+        false,
+        "derivative of v_t",
     ),
     derivative(
         "der(v_b)",
@@ -772,12 +864,28 @@ pub const LOG_CATEGORIES: [(&str, &str); 4] = [
         "logStatusWarning",
         "warnings, e.g. no slipping equilibrium for the stability analysis",
     ),
-    ("logCalls", "every FMI function call"),
+    (
+        "logCalls",
+        "every FMI function call; only when named in fmi2SetDebugLogging",
+    ),
     (
         "logEvents",
         "initialization, parameter retuning and state restoration",
     ),
 ];
+
+/// Position of `logCalls` in [`LOG_CATEGORIES`].
+pub const LOG_CALLS: usize = 2;
+/// Position of `logEvents` in [`LOG_CATEGORIES`].
+pub const LOG_EVENTS: usize = 3;
+
+/// The categories logged with `loggingOn = true` and no category named: all but `logCalls`,
+/// which costs a message per FMI call (a 1000-step run 50 times slower).
+pub const fn default_log_categories() -> [bool; LOG_CATEGORIES.len()] {
+    let mut on = [true; LOG_CATEGORIES.len()];
+    on[LOG_CALLS] = false;
+    on
+}
 
 #[cfg(test)]
 mod tests {
