@@ -439,3 +439,55 @@ fn logging_on_without_categories_logs_events_and_errors_but_not_calls() {
     // Errors explain a failed call whatever the filter.
     assert!(calls.iter().any(|c| c == "logStatusError"), "{calls:?}");
 }
+
+/// Plant only with the PID in the master at 1 kHz: `F_ext` changes at every communication
+/// point, where the integrator restarts with its step size, method and controller memory.
+/// Against the same coupled loop at `rel_tol = 1e-12`, the error stays within the global error
+/// target of the integrator (10 `rel_tol` of the signal ranges).
+#[test]
+fn a_master_pid_loop_is_as_accurate_as_the_tolerance() {
+    let run = |rel_tol: f64| {
+        let mut inst = instance(System::Beta, FmuType::CoSimulation);
+        assert_eq!(inst.set_real(&[VR_REL_TOL], &[rel_tol]), Status::Ok);
+        assert_eq!(
+            inst.set_boolean(&[VR_USE_INTERNAL_CONTROLLER], &[0]),
+            Status::Ok
+        );
+        assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+        assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+        let mut k = [0.0; 3];
+        assert_eq!(inst.get_real(&TUNABLE, &mut k), Status::Ok);
+        let read = [VR_E, VR_E_B, VR_V_T, VR_V_B, VR_Z, VR_E_INT, VR_E_DOT];
+        let mut row = [0.0; 7];
+        let mut trace = Vec::new();
+        for s in 0..3000 {
+            assert_eq!(inst.get_real(&read, &mut row), Status::Ok);
+            trace.push(row);
+            let u = -(k[0] * row[0] + k[1] * row[5] + k[2] * row[6]);
+            assert_eq!(inst.set_real(&[VR_F_EXT], &[u]), Status::Ok);
+            assert_eq!(inst.do_step(s as f64 * 1e-3, 1e-3), Status::Ok);
+        }
+        (trace, stats(&inst))
+    };
+    let (x, st) = run(1e-6);
+    let (reference, _) = run(1e-12);
+    let mut worst = 0.0f64;
+    for j in 0..6 {
+        let col = |t: &[[f64; 7]]| t.iter().map(|r| r[j]).collect::<Vec<_>>();
+        let (a, b) = (col(&x), col(&reference));
+        let range = b.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - b.iter().copied().fold(f64::INFINITY, f64::min);
+        let err = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        worst = worst.max(err / range);
+    }
+    assert!(worst < 1e-5, "{worst:e}");
+    // The master's loop settles (the table follows the ramp), so the restarts did work.
+    assert!(x[2999][0].abs() < 1e-5, "e = {}", x[2999][0]);
+    // One restart per communication point, and not more than a few rejected steps per second.
+    assert!(st.steps >= 3000 && st.rejected_steps < 200, "{st:?}");
+}

@@ -301,9 +301,13 @@ where
             self.state,
             FmiState::Instantiated | FmiState::InitializationMode
         );
-        // Pass 1: check everything, so that a rejected call changes nothing.
+        // Pass 1: check everything, so that a rejected call changes nothing. A parameter or
+        // input set to the value it has (bit for bit: -0.0 is a change from 0.0, NaN is
+        // refused) changes nothing and needs no further check: masters that set every
+        // connected input before every step pay for the call only.
         let mut params = self.stage.params;
         let mut any_param = false;
+        let mut any_change = before_init;
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.lookup(vr)?;
             if v.kind != Kind::Real {
@@ -317,10 +321,14 @@ where
                 ));
             }
             match v.slot {
-                Slot::Param => {
+                Slot::Param if params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) => {
                     check_bound(v.name, value)?;
                     let _ = params.set(v.name, value);
                     any_param = true;
+                    any_change = true;
+                }
+                Slot::Input(i) => {
+                    any_change |= self.inputs.to_array()[i].to_bits() != value.to_bits();
                 }
                 Slot::RelTol => {
                     let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
@@ -340,14 +348,15 @@ where
                 _ => {}
             }
         }
+        if !any_change {
+            return Ok(None);
+        }
         if any_param && !before_init {
             params
                 .validate()
                 .map_err(|e| format!("rejected, the parameters would be invalid: {e}"))?;
         }
-        // Pass 2: apply. A parameter or input set to the value it has (bit for bit: -0.0 is
-        // a change from 0.0, NaN was refused) changes nothing: no restart of the integrator,
-        // which masters that set every connected input before every step rely on.
+        // Pass 2: apply; values that did not change leave the integrator alone.
         let mut retuned = false;
         let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
@@ -355,11 +364,11 @@ where
                 continue;
             };
             match v.slot {
-                Slot::Param => {
-                    if self.stage.params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) {
-                        let _ = self.stage.params.set(v.name, value);
-                        retuned = true;
-                    }
+                Slot::Param
+                    if self.stage.params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) =>
+                {
+                    let _ = self.stage.params.set(v.name, value);
+                    retuned = true;
                 }
                 Slot::RelTol => {
                     self.rel_tol = value;
@@ -371,7 +380,9 @@ where
                     if a[i].to_bits() != value.to_bits() {
                         a[i] = value;
                         self.inputs = Inputs::from_array(a);
-                        self.dirty = true;
+                        // The state stays continuous: the integrator keeps its step size
+                        // controller (synced below, so the next step needs no `dirty`).
+                        self.integrator.input_changed();
                         changed = true;
                     }
                 }

@@ -377,9 +377,19 @@ impl<const N: usize> Integrator<N> {
         self.invalidate();
     }
 
-    /// The system changed at the current time (an input, a parameter): the next call restarts
-    /// from the current state instead of continuing an accepted step.
+    /// The system changed at the current time (a parameter, the state): the next call restarts
+    /// from the current state instead of continuing an accepted step, with a fresh step size
+    /// controller memory (the step size and the method are kept).
     pub fn invalidate(&mut self) {
+        self.restart = true;
+        self.reset_controller();
+    }
+
+    /// An input jumped at the current time while the state stays continuous (only `f` jumps):
+    /// the next call restarts from the current state like after [`Integrator::invalidate`],
+    /// but the step size controller's memory carries over with the step size, the method and
+    /// the stiffness counters, all still valid for the same trajectory.
+    pub fn input_changed(&mut self) {
         self.restart = true;
     }
 
@@ -469,8 +479,8 @@ impl<const N: usize> Integrator<N> {
         }
     }
 
-    /// Restart at the user's point: the system changed, so `f`, the Jacobian and the controller
-    /// memory are stale; the step size is kept.
+    /// Restart at the user's point: the system changed, so `f` and the Jacobian are stale; the
+    /// step size is kept (the controller memory was reset by `invalidate`, if at all).
     fn restart_here(&mut self) {
         self.restart = false;
         self.tn = self.t;
@@ -478,7 +488,6 @@ impl<const N: usize> Integrator<N> {
         self.f_valid = false;
         self.dense = None;
         self.jac.valid = false;
-        self.reset_controller();
     }
 
     fn reset_controller(&mut self) {
