@@ -38,6 +38,18 @@ else
     echo "present"
 fi
 
+# libcosimpy's bundled libcosimc links against libatomic.so.1 and libstdc++.so.6 (usually
+# there with gcc, which Rust's linker needs; installed here when missing).
+step "libatomic1, libstdc++6"
+if ! ldconfig -p | grep -q 'libatomic\.so\.1' || ! ldconfig -p | grep -q 'libstdc++\.so\.6'; then
+    SUDO=""
+    if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+    $SUDO apt-get update
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y libatomic1 libstdc++6
+else
+    echo "present"
+fi
+
 step "pytest tests/python"
 # pytest exits 5 when it collects no tests: that counts as a failure here, like any non-zero code.
 set +e
