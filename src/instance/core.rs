@@ -238,8 +238,32 @@ where
         Ok(())
     }
 
-    /// Whether `v` may be set now (FMI 2.0 section 4.2.4 / 3.2.3).
+    /// Whether `v` may be set now (FMI 2.0 section 4.2.4 / 3.2.3). The sets masters make at
+    /// every step (inputs, tunable parameters between steps) are decided inline.
+    #[inline]
     fn check_settable(&self, v: &Variable) -> Result<(), Rejected> {
+        use FmiState::*;
+        let st = self.state;
+        let allowed = match (v.causality, v.variability) {
+            (Causality::Input, _) => matches!(
+                st,
+                StepComplete | EventMode | ContinuousTimeMode | Instantiated | InitializationMode
+            ),
+            (Causality::Parameter, Variability::Tunable) => match self.fmu_type {
+                FmuType::CoSimulation => st == StepComplete,
+                FmuType::ModelExchange => st == EventMode,
+            },
+            _ => false,
+        };
+        if allowed {
+            Ok(())
+        } else {
+            self.check_settable_slow(v)
+        }
+    }
+
+    #[cold]
+    fn check_settable_slow(&self, v: &Variable) -> Result<(), Rejected> {
         use FmiState::*;
         let st = self.state;
         let before_init = matches!(st, Instantiated | InitializationMode);
@@ -305,8 +329,8 @@ where
         // input set to the value it has (bit for bit: -0.0 is a change from 0.0, NaN is
         // refused) changes nothing and needs no further check: masters that set every
         // connected input before every step pay for the call only.
-        let mut params = self.stage.params;
-        let mut any_param = false;
+        // The parameters as this call would leave them, copied at the first changed one.
+        let mut params: Option<Params> = None;
         let mut any_change = before_init;
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.lookup(vr)?;
@@ -321,10 +345,16 @@ where
                 ));
             }
             match v.slot {
-                Slot::Param if params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) => {
+                Slot::Param
+                    if params
+                        .as_ref()
+                        .unwrap_or(&self.stage.params)
+                        .get(v.name)
+                        .map(f64::to_bits)
+                        != Some(value.to_bits()) =>
+                {
                     check_bound(v.name, value)?;
-                    let _ = params.set(v.name, value);
-                    any_param = true;
+                    let _ = params.get_or_insert(self.stage.params).set(v.name, value);
                     any_change = true;
                 }
                 Slot::Input(i) => {
@@ -351,7 +381,7 @@ where
         if !any_change {
             return Ok(None);
         }
-        if any_param && !before_init {
+        if let (Some(params), false) = (params, before_init) {
             params
                 .validate()
                 .map_err(|e| format!("rejected, the parameters would be invalid: {e}"))?;
