@@ -26,6 +26,16 @@ NS = 1e-9
 INTERLEAVED = "Rust API auto (interleaved with b)"
 
 
+MASTERS_TEXT = (
+    "Group g, `fmu_cs_native --masters`: the shipped beta library (dlopen), 10 s at 1 kHz, "
+    "fmi2DoStep + one fmi2GetReal per point, each master's runs alternating with runs of the "
+    "loop without sets. Targets: unchanged sets within 1.1x of no sets; plant only with the "
+    "PID in the master within 2x of the internal controller, at the accuracy of the same loop "
+    "against rel_tol 1e-12 (largest over e, e_b, v_t, v_b, z, e_int of max |x - x_ref| / "
+    "range of x_ref)."
+)
+
+
 def load_records():
     recs = []
     for f in sorted((common.OUT / "results").glob("*.json")):
@@ -394,6 +404,14 @@ def main():
     for label, held in summary:
         w(f"- {label}: {ok(held)}")
     w("")
+    masters = common.OUT / "masters.md"
+    if masters.exists():
+        w("## Masters that set values before every step")
+        w("")
+        w(MASTERS_TEXT)
+        w("")
+        w(masters.read_text().strip())
+        w("")
     prof = common.OUT / "profile" / "summary.md"
     if prof.exists():
         stamp = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(prof.stat().st_mtime))

@@ -9,6 +9,13 @@
 //! the target "b within 1.2 a" compares the two, which a drifting machine speed slows alike.
 //!
 //! `--profile SCENARIO H` runs one such loop a few times without timing (for callgrind).
+//!
+//! `--masters` times every scenario at 1 kHz through masters that set values before every
+//! `fmi2DoStep` (as libcosim, OMSimulator and Simulink do for connected inputs): the plain loop,
+//! the same with unchanged `F_ext = 0` or every input and gain set to its value, and plant-only
+//! (`use_internal_controller = false`) with the PID in the master, whose `F_ext` changes at
+//! every step; errors against the same loop at `rel_tol = 1e-12`. Writes `masters.md`.
+//! `--masters K` runs the K-th master once on beta_default without timing (for callgrind).
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -78,6 +85,7 @@ struct Api {
     enter_init: extern "C" fn(Component) -> Status,
     exit_init: extern "C" fn(Component) -> Status,
     set_real: extern "C" fn(Component, *const u32, usize, *const f64) -> Status,
+    set_boolean: extern "C" fn(Component, *const u32, usize, *const c_int) -> Status,
     get_real: extern "C" fn(Component, *const u32, usize, *mut f64) -> Status,
     do_step: extern "C" fn(Component, f64, f64, c_int) -> Status,
     terminate: extern "C" fn(Component) -> Status,
@@ -114,6 +122,7 @@ fn load(so: &Path) -> Api {
             enter_init: cast(sym("fmi2EnterInitializationMode")),
             exit_init: cast(sym("fmi2ExitInitializationMode")),
             set_real: cast(sym("fmi2SetReal")),
+            set_boolean: cast(sym("fmi2SetBoolean")),
             get_real: cast(sym("fmi2GetReal")),
             do_step: cast(sym("fmi2DoStep")),
             terminate: cast(sym("fmi2Terminate")),
@@ -121,7 +130,7 @@ fn load(so: &Path) -> Api {
     }
 }
 
-/// GUID and `name -> valueReference` of the Real variables, read from the XML text.
+/// GUID and `name -> valueReference` of the variables, read from the XML text.
 fn model_description(dir: &Path) -> (String, HashMap<String, u32>) {
     let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).expect("modelDescription");
     let attr = |tag: &str, key: &str| -> Option<String> {
@@ -138,9 +147,6 @@ fn model_description(dir: &Path) -> (String, HashMap<String, u32>) {
         let end = chunk.find("</ScalarVariable>").unwrap_or(chunk.len());
         let body = &chunk[..end];
         let open = &body[..body.find('>').unwrap_or(body.len())];
-        if !body.contains("<Real") {
-            continue;
-        }
         if let (Some(n), Some(v)) = (attr(open, "name"), attr(open, "valueReference")) {
             vrs.insert(n, v.parse().expect("valueReference"));
         }
@@ -187,7 +193,7 @@ impl Fmu {
         *self
             .vrs
             .get(name)
-            .unwrap_or_else(|| panic!("no Real variable {name}"))
+            .unwrap_or_else(|| panic!("no variable {name}"))
     }
 
     /// One co-simulation run with communication step `t_end / n`; states into `out`.
@@ -242,6 +248,241 @@ impl Fmu {
         ok((a.terminate)(c), "fmi2Terminate");
         (a.free_instance)(c);
     }
+}
+
+/// What a master of [`Fmu::master_run`] does before every `fmi2DoStep`.
+#[derive(Clone, Copy, PartialEq)]
+enum Master {
+    /// Nothing (internal controller).
+    Plain,
+    /// `F_ext = 0`, the value it has.
+    SetForce,
+    /// `r`, `r_dot`, `r_ddot`, `F_ext`, `k_p`, `k_i`, `k_d`, each to the value it has.
+    SetAll,
+    /// Plant only; `F_ext = -(k_p e + k_i e_int + k_d e_dot)` from the outputs of the last
+    /// communication point (the FMU's ramp reference, no feedforward needed).
+    Pid,
+}
+
+impl Master {
+    const ALL: [Master; 4] = [Master::Plain, Master::SetForce, Master::SetAll, Master::Pid];
+
+    fn label(self) -> &'static str {
+        match self {
+            Master::Plain => "internal controller, no sets",
+            Master::SetForce => "internal controller, F_ext = 0 set before every doStep",
+            Master::SetAll => {
+                "internal controller, r, r_dot, r_ddot, F_ext, k_p, k_i, k_d set to their values \
+                 before every doStep"
+            }
+            Master::Pid => "plant only, PID in the master (F_ext changes at every step)",
+        }
+    }
+}
+
+impl Fmu {
+    /// One run of `sc` with communication step `h` under `master`; the signals of
+    /// [`signals`] but `e_dot` per point into `out`. `Err(t)`: fmi2DoStep failed at `t` (a
+    /// master's sampled PID loop can be unstable where the continuous one is not).
+    fn master_run(
+        &self,
+        master: Master,
+        sc: &Scenario,
+        rtol: f64,
+        h: f64,
+        out: &mut Vec<f64>,
+    ) -> Result<(), f64> {
+        let a = &self.api;
+        let c = (a.instantiate)(
+            c"master".as_ptr(),
+            1,
+            self.guid.as_ptr(),
+            self.resources.as_ptr(),
+            &self.callbacks,
+            0,
+            0,
+        );
+        assert!(!c.is_null(), "fmi2Instantiate failed");
+        let ok = |s: Status, what: &str| assert!(s == 0, "{what} returned {s}");
+        let (pv, pr): (Vec<u32>, Vec<f64>) = sc
+            .params
+            .iter()
+            .map(|(k, v)| (self.vr(k), *v))
+            .chain(std::iter::once((self.vr("rel_tol"), rtol)))
+            .unzip();
+        ok(
+            (a.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr()),
+            "fmi2SetReal",
+        );
+        let t_end = sc.t_end;
+        if master == Master::Pid {
+            let vr = [self.vr("use_internal_controller")];
+            ok(
+                (a.set_boolean)(c, vr.as_ptr(), 1, [0].as_ptr()),
+                "fmi2SetBoolean",
+            );
+        }
+        ok(
+            (a.setup_experiment)(c, 1, rtol, 0.0, 1, t_end),
+            "fmi2SetupExperiment",
+        );
+        ok((a.enter_init)(c), "fmi2EnterInitializationMode");
+        ok((a.exit_init)(c), "fmi2ExitInitializationMode");
+        let gains = ["k_p", "k_i", "k_d"].map(|n| self.vr(n));
+        let mut k = [0.0; 3];
+        ok(
+            (a.get_real)(c, gains.as_ptr(), 3, k.as_mut_ptr()),
+            "fmi2GetReal",
+        );
+        let set_all: Vec<u32> = ["r", "r_dot", "r_ddot", "F_ext", "k_p", "k_i", "k_d"]
+            .iter()
+            .map(|n| self.vr(n))
+            .collect();
+        let set_all_values = [0.0, 0.0, 0.0, 0.0, k[0], k[1], k[2]];
+        let f_ext = [self.vr("F_ext")];
+        let names = signals(&sc.system);
+        let read: Vec<u32> = names.iter().map(|n| self.vr(n)).collect();
+        let ns = read.len() - 1;
+        // The PID's inputs: e, e_int, e_dot.
+        let (ie, iint, idot) = (0, ns - 1, ns);
+        let mut row = [0.0; 8];
+        out.clear();
+        ok(
+            (a.get_real)(c, read.as_ptr(), read.len(), row.as_mut_ptr()),
+            "fmi2GetReal",
+        );
+        out.extend_from_slice(&row[..ns]);
+        let n = (t_end / h).round() as usize;
+        for step in 0..n {
+            let t = step as f64 * h;
+            match master {
+                Master::Plain => {}
+                Master::SetForce => {
+                    (a.set_real)(c, f_ext.as_ptr(), 1, [0.0].as_ptr());
+                }
+                Master::SetAll => {
+                    (a.set_real)(c, set_all.as_ptr(), 7, set_all_values.as_ptr());
+                }
+                Master::Pid => {
+                    let u = -(k[0] * row[ie] + k[1] * row[iint] + k[2] * row[idot]);
+                    (a.set_real)(c, f_ext.as_ptr(), 1, [u].as_ptr());
+                }
+            }
+            if (a.do_step)(c, t, h, 1) != 0 {
+                (a.free_instance)(c);
+                return Err(t);
+            }
+            (a.get_real)(c, read.as_ptr(), read.len(), row.as_mut_ptr());
+            out.extend_from_slice(&row[..ns]);
+        }
+        ok((a.terminate)(c), "fmi2Terminate");
+        (a.free_instance)(c);
+        Ok(())
+    }
+}
+
+/// The signals a master reads after every step: those of the error measure of BENCHMARKS.md
+/// (`e = q_t - r`, `e_b`, `v_t`, `v_b`, `z`, `e_int`), then `e_dot` for the master's PID.
+fn signals(system: &str) -> &'static [&'static str] {
+    if system == "alpha" {
+        &["e", "v_t", "z", "e_int", "e_dot"]
+    } else {
+        &["e", "e_b", "v_t", "v_b", "z", "e_int", "e_dot"]
+    }
+}
+
+/// Largest over the signals of max |x - x_ref| / range(x_ref); rows of `ns` signals.
+fn normalized_error(x: &[f64], reference: &[f64], ns: usize) -> f64 {
+    (0..ns)
+        .map(|j| {
+            let col = |d: &[f64]| d.iter().skip(j).step_by(ns).copied().collect::<Vec<f64>>();
+            let (xs, rs) = (col(x), col(reference));
+            let lo = rs.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = rs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let d = xs
+                .iter()
+                .zip(&rs)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            if hi > lo {
+                d / (hi - lo)
+            } else {
+                d
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
+/// `--masters`: the table of the masters (module comment) for every scenario, printed and
+/// written to `masters.md` in the output directory. Each master's runs alternate with runs of
+/// the plain loop, and its ratio is that of the two medians, so that a drift of a shared
+/// machine's speed slows both alike.
+fn masters(cfg: &benchmarks::Config, fmus: &[(&str, Fmu)]) {
+    let (h, rtol) = (1e-3, 1e-6);
+    let mut md = String::from(
+        "| scenario | master (1 kHz, rel_tol 1e-6) | median | best | runs | no sets, \
+         alternating: median | ratio of medians | ratio of bests | error vs the same loop at \
+         rel_tol 1e-12 |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    let (mut buf, mut buf_plain) = (Vec::new(), Vec::new());
+    for sc in &cfg.scenarios {
+        let f = &fmus.iter().find(|(s, _)| *s == sc.system).expect("fmu").1;
+        let ns = signals(&sc.system).len() - 1;
+        for master in Master::ALL {
+            let mut reference = Vec::new();
+            if let Err(t) = f.master_run(master, sc, 1e-12, h, &mut reference) {
+                eprintln!("  {:18} {}: fails at t = {t}", sc.name, master.label());
+                md.push_str(&format!(
+                    "| {} | {} | fmi2DoStep fails at t = {t} s: the sampled loop is unstable \
+                     | | | | | |\n",
+                    sc.name,
+                    master.label()
+                ));
+                continue;
+            }
+            let run = |m: Master, out: &mut Vec<f64>| {
+                f.master_run(m, sc, rtol, h, out)
+                    .expect("the rel_tol 1e-12 run succeeded")
+            };
+            let (times, times_plain) = time_pairs(
+                min_reps(),
+                || run(master, &mut buf),
+                || run(Master::Plain, &mut buf_plain),
+            );
+            let best = times.iter().copied().fold(f64::INFINITY, f64::min);
+            let best_plain = times_plain.iter().copied().fold(f64::INFINITY, f64::min);
+            let (med, med_plain) = (median(&times), median(&times_plain));
+            let err = normalized_error(&buf, &reference, ns);
+            eprintln!(
+                "  {:18} {:70} {:8.3} ms (no sets alternating: {:8.3} ms) x {:.2}",
+                sc.name,
+                master.label(),
+                med * 1e3,
+                med_plain * 1e3,
+                med / med_plain
+            );
+            md.push_str(&format!(
+                "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {err:.1e} |\n",
+                sc.name,
+                master.label(),
+                fmt_ms(med),
+                fmt_ms(best),
+                times.len(),
+                fmt_ms(med_plain),
+                med / med_plain,
+                best / best_plain
+            ));
+        }
+    }
+    print!("{md}");
+    let path = out_dir().join("masters.md");
+    if let Err(e) = std::fs::write(&path, &md) {
+        eprintln!("cannot write {}: {e}", path.display());
+    }
+}
+
+fn fmt_ms(s: f64) -> String {
+    format!("{:.3} ms", s * 1e3)
 }
 
 /// The runner name of the Rust API runs that alternate with the FMU's.
@@ -302,6 +543,25 @@ fn main() {
             STATES_BETA.to_vec()
         }
     };
+
+    if args.get(1).map(String::as_str) == Some("--masters") {
+        match args.get(2).and_then(|k| k.parse::<usize>().ok()) {
+            Some(k) => {
+                let master = Master::ALL[k.min(Master::ALL.len() - 1)];
+                let sc = cfg
+                    .scenarios
+                    .iter()
+                    .find(|s| s.name == "beta_default")
+                    .expect("scenario beta_default");
+                let mut buf = Vec::new();
+                let res = get("beta").master_run(master, sc, 1e-6, 1e-3, &mut buf);
+                assert!(res.is_ok(), "{res:?}");
+                eprintln!("profiled: {}", master.label());
+            }
+            None => masters(&cfg, &fmus),
+        }
+        return;
+    }
 
     if args.get(1).map(String::as_str) == Some("--profile") {
         let name = args.get(2).expect("--profile SCENARIO H");
