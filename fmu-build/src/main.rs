@@ -1,29 +1,28 @@
 //! Builds `target/fmu/MotionStageAlpha.fmu` and `target/fmu/MotionStageBeta.fmu`: the release
 //! library, both model descriptions (also written to `modelDescription/`), the documentation,
-//! and a check of each archive's layout.
+//! and a check of each archive and of each binary in it.
+//!
+//! `fmu-build` packs the native platform's binary; `fmu-build --all-platforms` packs linux64,
+//! win64 and darwin64 (see `platforms.rs`); `--out-dir DIR` writes the FMUs elsewhere;
+//! `--check-binary PLATFORM FILE` only checks one binary.
 
+mod binary_check;
 mod docs_assets;
+mod platforms;
 
 use std::fs;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 
 use motion_stage::instance::documentation::index_html;
 use motion_stage::instance::model_description::{model_description_xml, model_identifier};
 use motion_stage::model::System;
 
-const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
+use binary_check::check_binary;
+use platforms::{Dirs, Platform};
 
-/// The FMI platform folder and the library's file name as cargo writes it.
-fn platform() -> Result<(&'static str, &'static str, &'static str), String> {
-    Ok(match (std::env::consts::OS, std::env::consts::ARCH) {
-        ("linux", "x86_64") => ("linux64", "libmotion_stage.so", "so"),
-        ("macos", _) => ("darwin64", "libmotion_stage.dylib", "dylib"),
-        ("windows", "x86_64") => ("win64", "motion_stage.dll", "dll"),
-        (os, arch) => return Err(format!("no FMI 2.0 platform name for {os}/{arch}")),
-    })
-}
+const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -38,42 +37,57 @@ fn target_dir(root: &Path) -> PathBuf {
         .unwrap_or_else(|| root.join("target"))
 }
 
-fn build_library(root: &Path) -> Result<(), String> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(cargo)
-        .current_dir(root)
-        .args(["build", "--release", "--lib", "-p", "motion-stage"])
-        .status()
-        .map_err(|e| format!("cannot run cargo: {e}"))?;
-    if status.success() {
-        Ok(())
-    } else {
-        Err(format!(
-            "cargo build --release --lib -p motion-stage failed ({status})"
-        ))
-    }
+fn entry_name(system: System, platform: Platform) -> String {
+    format!(
+        "binaries/{}/{}.{}",
+        platform.folder(),
+        model_identifier(system),
+        platform.ext()
+    )
 }
 
+/// Writes the archive to `out` through a temporary file in the same folder, renamed only once
+/// the archive is complete and checked: a failure never leaves a half-written FMU.
 fn write_fmu(
     out: &Path,
     system: System,
     xml: &str,
-    lib: &[u8],
-    platform: &str,
-    ext: &str,
+    libs: &[(Platform, Vec<u8>)],
 ) -> Result<(), String> {
-    let id = model_identifier(system);
+    let tmp = out.with_extension("fmu.part");
+    let result = write_zip(&tmp, system, xml, libs)
+        .and_then(|_| check_fmu(&tmp, system, xml, libs))
+        .and_then(|_| {
+            fs::rename(&tmp, out)
+                .map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), out.display()))
+        });
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+fn write_zip(
+    out: &Path,
+    system: System,
+    xml: &str,
+    libs: &[(Platform, Vec<u8>)],
+) -> Result<(), String> {
     let file =
         fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    let html = index_html(system, &docs_assets::figures_html(system == System::Beta));
-    let entries: [(String, &[u8]); 3] = [
-        ("modelDescription.xml".into(), xml.as_bytes()),
-        (format!("binaries/{platform}/{id}.{ext}"), lib),
-        ("documentation/index.html".into(), html.as_bytes()),
-    ];
+        .compression_method(zip::CompressionMethod::Deflated)
+        .compression_level(Some(9));
+    let platforms: Vec<Platform> = libs.iter().map(|(p, _)| *p).collect();
+    let figures = docs_assets::figures_html(system == System::Beta)
+        + &docs_assets::platforms_html(&platforms);
+    let html = index_html(system, &figures);
+    let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
+    for (platform, lib) in libs {
+        entries.push((entry_name(system, *platform), lib));
+    }
+    entries.push(("documentation/index.html".into(), html.as_bytes()));
     for (name, data) in entries {
         zip.start_file(name.as_str(), opts)
             .and_then(|_| zip.write_all(data).map_err(Into::into))
@@ -84,14 +98,14 @@ fn write_fmu(
     Ok(())
 }
 
-/// Re-reads the archive: exactly the expected entries, forward slashes, no absolute paths, and
-/// a modelDescription.xml equal to the generated one.
+/// Re-reads the archive: exactly the expected entries, forward slashes, no absolute paths, a
+/// modelDescription.xml equal to the generated one, and each declared platform's binary equal
+/// to the built one and passing [`check_binary`].
 fn check_fmu(
     path: &Path,
     system: System,
     xml: &str,
-    platform: &str,
-    ext: &str,
+    libs: &[(Platform, Vec<u8>)],
 ) -> Result<(), String> {
     let id = model_identifier(system);
     let file = fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
@@ -100,10 +114,10 @@ fn check_fmu(
     let mut names: Vec<String> = zip.file_names().map(str::to_string).collect();
     names.sort();
     let mut expected = vec![
-        format!("binaries/{platform}/{id}.{ext}"),
         "documentation/index.html".to_string(),
         "modelDescription.xml".to_string(),
     ];
+    expected.extend(libs.iter().map(|(p, _)| entry_name(system, *p)));
     expected.sort();
     if names != expected {
         return Err(format!(
@@ -130,12 +144,80 @@ fn check_fmu(
     if !text.contains(&format!("modelIdentifier=\"{id}\"")) {
         return Err(format!("{}: modelIdentifier {id} missing", path.display()));
     }
+    for (platform, lib) in libs {
+        let name = entry_name(system, *platform);
+        let mut data = Vec::new();
+        zip.by_name(&name)
+            .map_err(|e| e.to_string())?
+            .read_to_end(&mut data)
+            .map_err(|e| format!("{}: cannot read {name}: {e}", path.display()))?;
+        if &data != lib {
+            return Err(format!(
+                "{}: {name} differs from the built one",
+                path.display()
+            ));
+        }
+        check_binary(*platform, &data, &format!("{}: {name}", path.display()))?;
+    }
     Ok(())
 }
 
+struct Args {
+    xml_only: bool,
+    all_platforms: bool,
+    out_dir: Option<PathBuf>,
+    check_binary: Option<(Platform, PathBuf)>,
+}
+
+fn parse_platform(s: &str) -> Result<Platform, String> {
+    platforms::ALL
+        .into_iter()
+        .find(|p| p.folder() == s)
+        .ok_or_else(|| format!("unknown platform {s:?}: expected linux64, win64 or darwin64"))
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut args = Args {
+        xml_only: false,
+        all_platforms: false,
+        out_dir: None,
+        check_binary: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--xml-only" => args.xml_only = true,
+            "--all-platforms" => args.all_platforms = true,
+            "--out-dir" => args.out_dir = Some(it.next().ok_or("--out-dir needs a folder")?.into()),
+            "--check-binary" => {
+                let p = parse_platform(&it.next().ok_or("--check-binary needs PLATFORM FILE")?)?;
+                let f = it.next().ok_or("--check-binary needs PLATFORM FILE")?;
+                args.check_binary = Some((p, f.into()));
+            }
+            _ => {
+                return Err(format!(
+                    "unknown argument {a:?}; usage: fmu-build [--all-platforms] [--out-dir DIR] \
+                     [--xml-only] [--check-binary linux64|win64|darwin64 FILE]"
+                ))
+            }
+        }
+    }
+    Ok(args)
+}
+
 fn run() -> Result<(), String> {
+    let args = parse_args()?;
+    if let Some((platform, file)) = &args.check_binary {
+        let data = fs::read(file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+        check_binary(*platform, &data, &file.display().to_string())?;
+        println!(
+            "{}: {} binary passes the checks",
+            file.display(),
+            platform.folder()
+        );
+        return Ok(());
+    }
     let root = workspace_root();
-    let skip_build = std::env::args().any(|a| a == "--xml-only");
     let xml_dir = root.join("modelDescription");
     fs::create_dir_all(&xml_dir)
         .map_err(|e| format!("cannot create {}: {e}", xml_dir.display()))?;
@@ -145,24 +227,41 @@ fn run() -> Result<(), String> {
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         println!("wrote {}", path.display());
     }
-    if skip_build {
+    if args.xml_only {
         return Ok(());
     }
-    build_library(&root)?;
-    let (platform, lib_name, ext) = platform()?;
-    let target = target_dir(&root);
-    let lib_path = target.join("release").join(lib_name);
-    let lib =
-        fs::read(&lib_path).map_err(|e| format!("cannot read {}: {e}", lib_path.display()))?;
-    let fmu_dir = target.join("fmu");
+    let dirs = Dirs {
+        target: target_dir(&root),
+        root,
+    };
+    // Every binary is built and checked before the first FMU is written.
+    let libs = if args.all_platforms {
+        platforms::build_all(&dirs)?
+    } else {
+        vec![platforms::build_native(&dirs)?]
+    };
+    for (platform, lib) in &libs {
+        check_binary(
+            *platform,
+            lib,
+            &format!("built {} binary", platform.folder()),
+        )?;
+    }
+    let fmu_dir = args.out_dir.unwrap_or_else(|| dirs.target.join("fmu"));
     fs::create_dir_all(&fmu_dir)
         .map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
     for system in SYSTEMS {
         let xml = model_description_xml(system);
         let out = fmu_dir.join(format!("{}.fmu", model_identifier(system)));
-        write_fmu(&out, system, &xml, &lib, platform, ext)?;
-        check_fmu(&out, system, &xml, platform, ext)?;
-        println!("wrote {}", out.display());
+        write_fmu(&out, system, &xml, &libs)?;
+        let size = fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+        let folders: Vec<&str> = libs.iter().map(|(p, _)| p.folder()).collect();
+        println!(
+            "wrote {} ({}, {:.2} MB)",
+            out.display(),
+            folders.join(", "),
+            size as f64 / 1e6
+        );
     }
     Ok(())
 }
@@ -187,35 +286,69 @@ mod tests {
         d.join(name)
     }
 
-    #[test]
-    fn a_written_fmu_passes_the_layout_check() {
-        let xml = model_description_xml(System::Alpha);
-        let p = tmp("ok.fmu");
-        write_fmu(&p, System::Alpha, &xml, b"lib", "linux64", "so").unwrap();
-        check_fmu(&p, System::Alpha, &xml, "linux64", "so").unwrap();
+    fn fake(platforms: &[Platform]) -> Vec<(Platform, Vec<u8>)> {
+        platforms.iter().map(|p| (*p, b"lib".to_vec())).collect()
     }
 
     #[test]
     fn wrong_layouts_are_reported() {
         let xml = model_description_xml(System::Beta);
         let p = tmp("beta.fmu");
-        write_fmu(&p, System::Beta, &xml, b"lib", "linux64", "so").unwrap();
-        // Checked as the other model, platform or description: each is an error.
+        let libs = fake(&[Platform::Linux64]);
+        write_zip(&p, System::Beta, &xml, &libs).unwrap();
+        // Checked as the other model, with another platform set or description: each is an error.
         let e = check_fmu(
             &p,
             System::Alpha,
             &model_description_xml(System::Alpha),
-            "linux64",
-            "so",
+            &libs,
         );
         assert!(e.unwrap_err().contains("MotionStageAlpha.so"));
-        assert!(check_fmu(&p, System::Beta, &xml, "win64", "dll").is_err());
-        let e = check_fmu(&p, System::Beta, "<x/>", "linux64", "so").unwrap_err();
+        let e = check_fmu(&p, System::Beta, &xml, &fake(&platforms::ALL)).unwrap_err();
+        assert!(e.contains("binaries/win64/MotionStageBeta.dll"), "{e}");
+        let e = check_fmu(&p, System::Beta, "<x/>", &libs).unwrap_err();
         assert!(e.contains("differs"));
+        // The right layout reaches the binary check, which rejects the fake library.
+        let e = check_fmu(&p, System::Beta, &xml, &libs).unwrap_err();
+        assert!(e.contains("unreadable binary"), "{e}");
         let junk = tmp("junk.fmu");
         fs::write(&junk, b"not a zip").unwrap();
-        assert!(check_fmu(&junk, System::Beta, &xml, "linux64", "so")
+        assert!(check_fmu(&junk, System::Beta, &xml, &libs)
             .unwrap_err()
             .contains("not a zip"));
+    }
+
+    #[test]
+    fn every_platform_is_packed_under_its_folder() {
+        let xml = model_description_xml(System::Alpha);
+        let p = tmp("all.fmu");
+        write_zip(&p, System::Alpha, &xml, &fake(&platforms::ALL)).unwrap();
+        let zip = zip::ZipArchive::new(fs::File::open(&p).unwrap()).unwrap();
+        let mut names: Vec<&str> = zip.file_names().collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "binaries/darwin64/MotionStageAlpha.dylib",
+                "binaries/linux64/MotionStageAlpha.so",
+                "binaries/win64/MotionStageAlpha.dll",
+                "documentation/index.html",
+                "modelDescription.xml"
+            ]
+        );
+    }
+
+    #[test]
+    fn a_failed_check_leaves_no_fmu_and_keeps_the_previous_one() {
+        let xml = model_description_xml(System::Alpha);
+        let out = tmp("failed.fmu");
+        let _ = fs::remove_file(&out);
+        assert!(write_fmu(&out, System::Alpha, &xml, &fake(&[Platform::Linux64])).is_err());
+        assert!(!out.exists());
+        assert!(!out.with_extension("fmu.part").exists());
+        fs::write(&out, b"previous").unwrap();
+        assert!(write_fmu(&out, System::Alpha, &xml, &fake(&platforms::ALL)).is_err());
+        assert_eq!(fs::read(&out).unwrap(), b"previous");
+        assert!(!out.with_extension("fmu.part").exists());
     }
 }

@@ -1,0 +1,325 @@
+//! The FMI platforms and how each binary is built: the native one with the cargo that runs
+//! fmu-build, all three (`--all-platforms`) with cross tools from Debian and PyPI.
+//!
+//! Cross builds use one toolchain, Debian's Rust (`rustc-web`, `cargo-web`) with the standard
+//! library's source (`rust-web-src`): `-Zbuild-std` compiles std for targets that have no
+//! prebuilt std here, with `panic_unwind` so that the FFI guard keeps catching panics.
+//! Linkers: zig (through cargo-zigbuild) for Linux against glibc 2.17 and for macOS;
+//! mingw-w64's gcc for Windows; llvm-lipo joins the two macOS slices.
+
+use std::ffi::OsString;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Platform {
+    Linux64,
+    Win64,
+    Darwin64,
+}
+
+pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
+
+impl Platform {
+    /// The folder under `binaries/` (FMI 2.0 standard, section 2.3).
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+            Platform::Darwin64 => "darwin64",
+        }
+    }
+
+    pub fn ext(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "so",
+            Platform::Win64 => "dll",
+            Platform::Darwin64 => "dylib",
+        }
+    }
+
+    /// What the documentation says of the binary.
+    pub fn description(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "x86_64 Linux, glibc 2.17 or newer",
+            Platform::Win64 => "x86_64 Windows 10 or newer",
+            Platform::Darwin64 => {
+                "macOS, one universal library: x86_64 (10.12 or newer) and arm64 (11 or newer)"
+            }
+        }
+    }
+
+    fn lib_name(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "libmotion_stage.so",
+            Platform::Win64 => "motion_stage.dll",
+            Platform::Darwin64 => "libmotion_stage.dylib",
+        }
+    }
+
+    /// The platform this fmu-build runs on.
+    pub fn native() -> Result<Platform, String> {
+        match (std::env::consts::OS, std::env::consts::ARCH) {
+            ("linux", "x86_64") => Ok(Platform::Linux64),
+            ("macos", _) => Ok(Platform::Darwin64),
+            ("windows", "x86_64") => Ok(Platform::Win64),
+            (os, arch) => Err(format!("no FMI 2.0 platform name for {os}/{arch}")),
+        }
+    }
+}
+
+pub struct Dirs {
+    pub root: PathBuf,
+    pub target: PathBuf,
+}
+
+fn run(mut cmd: Command, what: &str) -> Result<(), String> {
+    let status = cmd
+        .status()
+        .map_err(|e| format!("cannot run {what}: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("{what} failed ({status})"))
+    }
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, String> {
+    fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+}
+
+/// The native library, built by the cargo running fmu-build (as before `--all-platforms`).
+pub fn build_native(dirs: &Dirs) -> Result<(Platform, Vec<u8>), String> {
+    let platform = Platform::native()?;
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut cmd = Command::new(cargo);
+    cmd.current_dir(&dirs.root)
+        .args(["build", "--release", "--lib", "-p", "motion-stage"]);
+    run(cmd, "cargo build --release --lib -p motion-stage")?;
+    let lib = read(&dirs.target.join("release").join(platform.lib_name()))?;
+    Ok((platform, lib))
+}
+
+/// The cross tools, each with the Debian or PyPI package that provides it.
+struct Tools {
+    cargo: PathBuf,
+    rustc: PathBuf,
+    mingw_gcc: PathBuf,
+    lipo: PathBuf,
+    /// Prepended to PATH: cargo-zigbuild and zig, then the cross cargo and rustc.
+    path: OsString,
+}
+
+fn env_or(name: &str, default: &str) -> String {
+    std::env::var(name).unwrap_or_else(|_| default.to_string())
+}
+
+/// `name` as a path if it has a slash, else looked up on PATH.
+fn find(name: &str, path: &OsString) -> Option<PathBuf> {
+    let p = Path::new(name);
+    if name.contains('/') {
+        return p.is_file().then(|| p.to_path_buf());
+    }
+    std::env::split_paths(path)
+        .map(|d| d.join(name))
+        .find(|c| c.is_file())
+}
+
+/// Finds every cross tool and reports all missing ones at once, naming the packages.
+fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
+    let tools_dir = std::env::var_os("FMU_BUILD_TOOLS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| dirs.target.join("cross-tools"));
+    let shim = dirs.target.join("cross").join("bin");
+    let mut paths = vec![shim.clone(), tools_dir.join("bin")];
+    paths.extend(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    ));
+    let path = std::env::join_paths(paths).map_err(|e| format!("bad PATH: {e}"))?;
+    let install = "run `bash scripts/platforms.sh`, which installs it";
+    let mut missing = Vec::new();
+
+    let cargo = env_or("FMU_BUILD_CROSS_CARGO", "/usr/bin/cargo");
+    let rustc = env_or("FMU_BUILD_CROSS_RUSTC", "/usr/bin/rustc");
+    let cargo = find(&cargo, &path);
+    let rustc = find(&rustc, &path);
+    if cargo.is_none() {
+        missing.push("cargo of Debian's Rust (apt package cargo-web)".to_string());
+    }
+    match &rustc {
+        None => missing.push("rustc of Debian's Rust (apt package rustc-web)".to_string()),
+        Some(r) => {
+            let sysroot = Command::new(r)
+                .args(["--print", "sysroot"])
+                .output()
+                .ok()
+                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+                .unwrap_or_default();
+            let src = Path::new(&sysroot).join("lib/rustlib/src/rust/library/std");
+            if !src.is_dir() {
+                missing.push(format!(
+                    "the standard library's source for {} at {} (apt package rust-web-src)",
+                    r.display(),
+                    src.display()
+                ));
+            }
+        }
+    }
+    let mingw_gcc = find(
+        &env_or("FMU_BUILD_MINGW_GCC", "x86_64-w64-mingw32-gcc"),
+        &path,
+    );
+    if mingw_gcc.is_none() {
+        missing.push("x86_64-w64-mingw32-gcc (apt package gcc-mingw-w64-x86-64)".to_string());
+    }
+    let lipo = match std::env::var("FMU_BUILD_LIPO") {
+        Ok(l) => find(&l, &path),
+        Err(_) => ["llvm-lipo", "llvm-lipo-16", "llvm-lipo-15", "llvm-lipo-14"]
+            .iter()
+            .find_map(|n| find(n, &path)),
+    };
+    if lipo.is_none() {
+        missing.push("llvm-lipo (apt package llvm)".to_string());
+    }
+    if find("cargo-zigbuild", &path).is_none() {
+        missing.push(format!(
+            "cargo-zigbuild (PyPI package cargo-zigbuild, in {})",
+            tools_dir.display()
+        ));
+    }
+    let zig = Command::new(tools_dir.join("bin").join("python3"))
+        .args(["-m", "ziglang", "version"])
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !zig && find("zig", &path).is_none() {
+        missing.push(format!(
+            "zig (PyPI package ziglang, in {})",
+            tools_dir.display()
+        ));
+    }
+    if !missing.is_empty() {
+        return Err(format!(
+            "--all-platforms needs tools that are missing:\n  - {}\n{install}",
+            missing.join("\n  - ")
+        ));
+    }
+    let (cargo, rustc) = (cargo.unwrap_or_default(), rustc.unwrap_or_default());
+    // cargo-zigbuild runs `cargo` from PATH: make it the cross one.
+    fs::create_dir_all(&shim).map_err(|e| format!("cannot create {}: {e}", shim.display()))?;
+    for (name, to) in [("cargo", &cargo), ("rustc", &rustc)] {
+        let link = shim.join(name);
+        let _ = fs::remove_file(&link);
+        symlink(to, &link)?;
+    }
+    Ok(Tools {
+        cargo,
+        rustc,
+        mingw_gcc: mingw_gcc.unwrap_or_default(),
+        lipo: lipo.unwrap_or_default(),
+        path,
+    })
+}
+
+#[cfg(unix)]
+fn symlink(to: &Path, link: &Path) -> Result<(), String> {
+    std::os::unix::fs::symlink(to, link)
+        .map_err(|e| format!("cannot link {} to {}: {e}", link.display(), to.display()))
+}
+
+#[cfg(not(unix))]
+fn symlink(_: &Path, _: &Path) -> Result<(), String> {
+    Err("--all-platforms runs on a Linux machine".into())
+}
+
+/// A cargo command of the cross toolchain for `target`, in its own target directory.
+fn cross_cargo(tools: &Tools, dirs: &Dirs, zig: bool, target: &str) -> Command {
+    let mut cmd = if zig {
+        let mut c = Command::new("cargo-zigbuild");
+        c.arg("zigbuild");
+        c
+    } else {
+        let mut c = Command::new(&tools.cargo);
+        c.arg("build");
+        c
+    };
+    cmd.current_dir(&dirs.root)
+        .env("PATH", &tools.path)
+        .env("RUSTC", &tools.rustc)
+        .env("CARGO", &tools.cargo)
+        .env("RUSTC_BOOTSTRAP", "1")
+        .env("CARGO_TARGET_DIR", dirs.target.join("cross"))
+        .env_remove("RUSTUP_TOOLCHAIN")
+        .env_remove("RUSTFLAGS")
+        .args([
+            "--release",
+            "--lib",
+            "-p",
+            "motion-stage",
+            "--target",
+            target,
+        ]);
+    cmd
+}
+
+fn cross_lib(dirs: &Dirs, target: &str, platform: Platform) -> PathBuf {
+    // cargo-zigbuild's glibc suffix is not part of the output folder.
+    let folder = target.split(".2.").next().unwrap_or(target);
+    dirs.target
+        .join("cross")
+        .join(folder)
+        .join("release")
+        .join(platform.lib_name())
+}
+
+/// Builds the three platforms' binaries; any failure stops before an FMU is written.
+pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
+    let tools = find_tools(dirs)?;
+    let build_std = "-Zbuild-std=std,panic_unwind";
+
+    // Linux: the prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
+    let linux = "x86_64-unknown-linux-gnu.2.17";
+    run(
+        cross_cargo(&tools, dirs, true, linux),
+        &format!("cargo zigbuild --target {linux}"),
+    )?;
+    let linux_lib = read(&cross_lib(dirs, linux, Platform::Linux64))?;
+
+    let win = "x86_64-pc-windows-gnu";
+    let mut cmd = cross_cargo(&tools, dirs, false, win);
+    cmd.arg(build_std).env(
+        "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
+        &tools.mingw_gcc,
+    );
+    run(cmd, &format!("cargo build {build_std} --target {win}"))?;
+    let win_lib = read(&cross_lib(dirs, win, Platform::Win64))?;
+
+    let mut slices = Vec::new();
+    for target in ["x86_64-apple-darwin", "aarch64-apple-darwin"] {
+        let mut cmd = cross_cargo(&tools, dirs, true, target);
+        cmd.arg(build_std);
+        run(
+            cmd,
+            &format!("cargo zigbuild {build_std} --target {target}"),
+        )?;
+        slices.push(cross_lib(dirs, target, Platform::Darwin64));
+    }
+    let universal = dirs
+        .target
+        .join("cross")
+        .join("libmotion_stage.universal.dylib");
+    let mut lipo = Command::new(&tools.lipo);
+    lipo.arg("-create")
+        .args(&slices)
+        .arg("-output")
+        .arg(&universal);
+    run(lipo, &format!("{} -create", tools.lipo.display()))?;
+    let darwin_lib = read(&universal)?;
+
+    Ok(vec![
+        (Platform::Linux64, linux_lib),
+        (Platform::Win64, win_lib),
+        (Platform::Darwin64, darwin_lib),
+    ])
+}
