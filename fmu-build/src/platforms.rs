@@ -233,8 +233,19 @@ fn symlink(_: &Path, _: &Path) -> Result<(), String> {
     Err("--all-platforms runs on a Linux machine".into())
 }
 
-/// A cargo command of the cross toolchain for `target`, in its own target directory.
-fn cross_cargo(tools: &Tools, dirs: &Dirs, zig: bool, target: &str) -> Command {
+/// Each platform has its own target directory, so that the three builds run side by side.
+fn cross_dir(dirs: &Dirs, platform: Platform) -> PathBuf {
+    dirs.target.join("cross").join(platform.folder())
+}
+
+/// A cargo command of the cross toolchain for `targets`.
+fn cross_cargo(
+    tools: &Tools,
+    dirs: &Dirs,
+    platform: Platform,
+    zig: bool,
+    targets: &[&str],
+) -> Command {
     let mut cmd = if zig {
         let mut c = Command::new("cargo-zigbuild");
         c.arg("zigbuild");
@@ -249,28 +260,43 @@ fn cross_cargo(tools: &Tools, dirs: &Dirs, zig: bool, target: &str) -> Command {
         .env("RUSTC", &tools.rustc)
         .env("CARGO", &tools.cargo)
         .env("RUSTC_BOOTSTRAP", "1")
-        .env("CARGO_TARGET_DIR", dirs.target.join("cross"))
+        .env("CARGO_TARGET_DIR", cross_dir(dirs, platform))
         .env_remove("RUSTUP_TOOLCHAIN")
         .env_remove("RUSTFLAGS")
-        .args([
-            "--release",
-            "--lib",
-            "-p",
-            "motion-stage",
-            "--target",
-            target,
-        ]);
+        .args(["--release", "--lib", "-p", "motion-stage"]);
+    for t in targets {
+        cmd.args(["--target", t]);
+    }
     cmd
 }
 
 fn cross_lib(dirs: &Dirs, target: &str, platform: Platform) -> PathBuf {
     // cargo-zigbuild's glibc suffix is not part of the output folder.
     let folder = target.split(".2.").next().unwrap_or(target);
-    dirs.target
-        .join("cross")
+    cross_dir(dirs, platform)
         .join(folder)
         .join("release")
         .join(platform.lib_name())
+}
+
+/// Starts all commands, then waits for each; the first failure is the error.
+fn run_all(cmds: Vec<(Command, String)>) -> Result<(), String> {
+    let mut results = Vec::new();
+    let mut children = Vec::new();
+    for (mut cmd, what) in cmds {
+        match cmd.spawn() {
+            Ok(c) => children.push((c, what)),
+            Err(e) => results.push(Err(format!("cannot run {what}: {e}"))),
+        }
+    }
+    for (mut child, what) in children {
+        results.push(match child.wait() {
+            Ok(s) if s.success() => Ok(()),
+            Ok(s) => Err(format!("{what} failed ({s})")),
+            Err(e) => Err(format!("{what}: {e}")),
+        });
+    }
+    results.into_iter().collect()
 }
 
 /// Builds the three platforms' binaries; any failure stops before an FMU is written.
@@ -280,35 +306,38 @@ pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
 
     // Linux: the prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
     let linux = "x86_64-unknown-linux-gnu.2.17";
-    run(
-        cross_cargo(&tools, dirs, true, linux),
-        &format!("cargo zigbuild --target {linux}"),
-    )?;
-    let linux_lib = read(&cross_lib(dirs, linux, Platform::Linux64))?;
+    let linux_cmd = cross_cargo(&tools, dirs, Platform::Linux64, true, &[linux]);
 
     let win = "x86_64-pc-windows-gnu";
-    let mut cmd = cross_cargo(&tools, dirs, false, win);
-    cmd.arg(build_std).env(
+    let mut win_cmd = cross_cargo(&tools, dirs, Platform::Win64, false, &[win]);
+    win_cmd.arg(build_std).env(
         "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
         &tools.mingw_gcc,
     );
-    run(cmd, &format!("cargo build {build_std} --target {win}"))?;
-    let win_lib = read(&cross_lib(dirs, win, Platform::Win64))?;
 
-    let mut slices = Vec::new();
-    for target in ["x86_64-apple-darwin", "aarch64-apple-darwin"] {
-        let mut cmd = cross_cargo(&tools, dirs, true, target);
-        cmd.arg(build_std);
-        run(
-            cmd,
-            &format!("cargo zigbuild {build_std} --target {target}"),
-        )?;
-        slices.push(cross_lib(dirs, target, Platform::Darwin64));
-    }
-    let universal = dirs
-        .target
-        .join("cross")
-        .join("libmotion_stage.universal.dylib");
+    let apple = ["x86_64-apple-darwin", "aarch64-apple-darwin"];
+    let mut apple_cmd = cross_cargo(&tools, dirs, Platform::Darwin64, true, &apple);
+    apple_cmd.arg(build_std);
+
+    // Side by side: each ends in a single-threaded LTO step.
+    run_all(vec![
+        (linux_cmd, format!("cargo zigbuild --target {linux}")),
+        (win_cmd, format!("cargo build {build_std} --target {win}")),
+        (
+            apple_cmd,
+            format!(
+                "cargo zigbuild {build_std} --target {}",
+                apple.join(" --target ")
+            ),
+        ),
+    ])?;
+    let linux_lib = read(&cross_lib(dirs, linux, Platform::Linux64))?;
+    let win_lib = read(&cross_lib(dirs, win, Platform::Win64))?;
+    let slices: Vec<PathBuf> = apple
+        .iter()
+        .map(|t| cross_lib(dirs, t, Platform::Darwin64))
+        .collect();
+    let universal = cross_dir(dirs, Platform::Darwin64).join("libmotion_stage.universal.dylib");
     let mut lipo = Command::new(&tools.lipo);
     lipo.arg("-create")
         .args(&slices)
