@@ -161,6 +161,24 @@ pub fn figures_html(beta: bool) -> String {
     )
 }
 
+/// The Platforms section: the binaries this FMU carries.
+pub fn platforms_html(platforms: &[crate::platforms::Platform]) -> String {
+    let mut rows = String::new();
+    for p in platforms {
+        let _ = writeln!(
+            rows,
+            "<tr><td><code>binaries/{}</code></td><td>{}</td></tr>",
+            p.folder(),
+            p.description()
+        );
+    }
+    format!(
+        "<h2 id=\"platforms\">Platforms</h2>\n<p>Binaries in this FMU, all from the same source, \
+         with the same modelDescription.xml:</p>\n<table>\n<tr><th>folder</th><th>runs on</th>\
+         </tr>\n{rows}</table>\n"
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -225,22 +243,4 @@ mod tests {
             assert!((tail[0].1 - y_first).abs() < 2.0, "back at e = 0");
         }
     }
-}
-
-/// The Platforms section: the binaries this FMU carries.
-pub fn platforms_html(platforms: &[crate::platforms::Platform]) -> String {
-    let mut rows = String::new();
-    for p in platforms {
-        let _ = writeln!(
-            rows,
-            "<tr><td><code>binaries/{}</code></td><td>{}</td></tr>",
-            p.folder(),
-            p.description()
-        );
-    }
-    format!(
-        "<h2 id=\"platforms\">Platforms</h2>\n<p>Binaries in this FMU, all from the same source, \
-         with the same modelDescription.xml:</p>\n<table>\n<tr><th>folder</th><th>runs on</th>\
-         </tr>\n{rows}</table>\n"
-    )
 }

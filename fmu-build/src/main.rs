@@ -323,7 +323,19 @@ mod tests {
         let xml = model_description_xml(System::Alpha);
         let p = tmp("all.fmu");
         write_zip(&p, System::Alpha, &xml, &fake(&platforms::ALL)).unwrap();
-        let zip = zip::ZipArchive::new(fs::File::open(&p).unwrap()).unwrap();
+        let mut zip = zip::ZipArchive::new(fs::File::open(&p).unwrap()).unwrap();
+        let mut html = String::new();
+        zip.by_name("documentation/index.html")
+            .unwrap()
+            .read_to_string(&mut html)
+            .unwrap();
+        let section = &html[html.find("id=\"platforms\"").expect("Platforms section")..];
+        for p in platforms::ALL {
+            assert!(
+                section.contains(&format!("binaries/{}", p.folder())),
+                "{p:?}"
+            );
+        }
         let mut names: Vec<&str> = zip.file_names().collect();
         names.sort();
         assert_eq!(

@@ -1,0 +1,349 @@
+"""The multi-platform FMUs of `fmu-build --all-platforms` (scripts/platforms.sh):
+
+- every platform binary in each FMU, within the size budget, listed in the documentation;
+- linux64 needs at most glibc 2.17 (objdump), carries no debug information;
+- each binary exports exactly the FMI 2.0 functions, read with other tools than fmu-build's own
+  check (binutils objdump for ELF and PE, llvm-nm for both Mach-O slices), against the list in
+  FMPy's copy of the standard's fmi2Functions.h;
+- darwin64 is universal (llvm-lipo -info) and links only libSystem (llvm-objdump);
+- win64 runs under Wine: a C master (tests/platform/master.c) compiled with mingw and with gcc
+  gives the same outputs from the Windows DLL as from the Linux library, and a state
+  serialized by the Linux library continues in the Windows one;
+- fmu-build's binary check rejects a library with an extra export, `--all-platforms` without a
+  tool names the package, and a failed build leaves no FMU.
+
+The existing suites run on the same FMUs, so on the glibc 2.17 linux64 binary.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import supported_platforms
+
+from conftest import MODEL_IDS, REPO, SYSTEMS, fmu_file, variables
+
+PLATFORMS = {"linux64": "so", "win64": "dll", "darwin64": "dylib"}
+WINE = "/usr/lib/wine/wine64"
+MINGW_GCC = "x86_64-w64-mingw32-gcc"
+FMU_BUILD = REPO / "target" / "release" / "fmu-build"
+MASTER_SRC = REPO / "tests" / "platform"
+# The issue's budget for one FMU with all platforms.
+MAX_FMU_BYTES = 2.5e6
+
+
+def run(cmd, **kw):
+    kw.setdefault("capture_output", True)
+    kw.setdefault("text", True)
+    kw.setdefault("timeout", 600)
+    return subprocess.run([str(c) for c in cmd], **kw)
+
+
+def tool(name: str, package: str) -> str:
+    path = shutil.which(name)
+    if path is None:
+        pytest.fail(f"{name} is missing: install the Debian package {package} "
+                    "(bash scripts/platforms.sh --with-wine does)")
+    return path
+
+
+def fmi2_function_names() -> list[str]:
+    """The standard's function list, from FMPy's copy of fmi2Functions.h."""
+    import fmpy
+    header = Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h"
+    names = re.findall(r"^#define (fmi2\w+)\s+fmi2FullName\(", header.read_text(), re.M)
+    assert len(names) == 44, names
+    return sorted(names)
+
+
+_TMP = Path(tempfile.mkdtemp(prefix="motion-stage-platforms-"))
+
+
+def binary(system: str, platform: str) -> Path:
+    """The platform's binary of the FMU, extracted into a temporary folder."""
+    mid = MODEL_IDS[system]
+    name = f"binaries/{platform}/{mid}.{PLATFORMS[platform]}"
+    out = _TMP / system / name
+    if not out.exists():
+        with zipfile.ZipFile(fmu_file(system)) as z:
+            if name not in z.namelist():
+                pytest.fail(f"{fmu_file(system)} has no {name}: build the FMUs with "
+                            "`bash scripts/platforms.sh` (fmu-build --all-platforms)")
+            z.extract(name, _TMP / system)
+    return out
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_each_fmu_carries_every_platform_within_budget(system):
+    path = fmu_file(system)
+    mid = MODEL_IDS[system]
+    with zipfile.ZipFile(path) as z:
+        names = set(z.namelist())
+        html = z.read("documentation/index.html").decode()
+    want = {f"binaries/{p}/{mid}.{e}" for p, e in PLATFORMS.items()}
+    assert want <= names, sorted(names)
+    assert {n for n in names if n.startswith("binaries/")} == want
+    # FMPy's own reading of the archive's platforms.
+    assert set(supported_platforms(str(path))) >= set(PLATFORMS)
+    assert path.stat().st_size <= MAX_FMU_BYTES, path.stat().st_size
+    section = html[html.index('id="platforms"'):]
+    for p in PLATFORMS:
+        assert f"binaries/{p}" in section, p
+
+
+def glibc_versions(so: Path) -> list[tuple[int, ...]]:
+    out = run([tool("objdump", "binutils"), "-T", so]).stdout
+    return sorted({tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", out)})
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_linux64_needs_at_most_glibc_2_17_and_has_no_debug_info(system):
+    so = binary(system, "linux64")
+    versions = glibc_versions(so)
+    assert versions, "no GLIBC symbol versions found: not a glibc-linked library?"
+    assert max(versions) <= (2, 17), versions
+    sections = run([tool("readelf", "binutils"), "-S", "-W", so]).stdout
+    assert ".dynsym" in sections
+    assert ".debug_info" not in sections and ".symtab" not in sections
+
+
+def elf_exports(path: Path) -> list[str]:
+    out = run([tool("objdump", "binutils"), "-T", path]).stdout
+    names = []
+    for line in out.splitlines():
+        parts = line.split()
+        # "addr flags ... section size [version] name"; undefined ones are in *UND*.
+        if len(parts) >= 4 and re.fullmatch(r"[0-9a-f]{16}", parts[0]) and "*UND*" not in line:
+            if " g " in line or " w " in line:
+                names.append(parts[-1])
+    return sorted(names)
+
+
+def pe_exports(path: Path) -> list[str]:
+    out = run([tool("x86_64-w64-mingw32-objdump", "binutils-mingw-w64-x86-64"), "-p", path]).stdout
+    table = out.split("[Ordinal/Name Pointer] Table", 1)
+    assert len(table) == 2, "no export name table"
+    names = []
+    for line in table[1].splitlines()[1:]:
+        m = re.match(r"\s+\[\s*\d+\]\s+(\S+)$", line)
+        if not m:
+            break
+        names.append(m.group(1))
+    return sorted(names)
+
+
+def macho_exports(path: Path, arch: str) -> list[str]:
+    out = run([tool("llvm-nm", "llvm"), "--extern-only", "--defined-only", "--just-symbol-name",
+               f"--arch={arch}", path])
+    assert out.returncode == 0, out.stderr
+    return sorted(n[1:] if n.startswith("_") else n for n in out.stdout.split())
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_each_binary_exports_exactly_the_fmi2_functions(system):
+    want = fmi2_function_names()
+    assert elf_exports(binary(system, "linux64")) == want
+    assert pe_exports(binary(system, "win64")) == want
+    for arch in ("x86_64", "arm64"):
+        assert macho_exports(binary(system, "darwin64"), arch) == want, arch
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_darwin64_is_universal_and_links_only_libsystem(system):
+    dylib = binary(system, "darwin64")
+    info = run([tool("llvm-lipo", "llvm") if shutil.which("llvm-lipo") else tool("llvm-lipo-14", "llvm-14"),
+                "-info", dylib]).stdout
+    assert "Architectures in the fat file" in info, info
+    assert sorted(info.rsplit(":", 1)[1].split()) == ["arm64", "x86_64"], info
+    for arch in ("x86_64", "arm64"):
+        out = run([tool("llvm-objdump", "llvm"), "--macho", "--dylibs-used", f"--arch={arch}", dylib])
+        assert out.returncode == 0, out.stderr
+        libs = [ln.split(" (")[0].strip() for ln in out.stdout.splitlines()[1:] if ln.strip()]
+        assert libs == ["/usr/lib/libSystem.B.dylib"], (arch, out.stdout)
+
+
+# ---------------------------------------------------------------------------------------------
+# fmu-build's own checks and failures.
+
+
+def fmu_build(*args, env=None):
+    if not FMU_BUILD.is_file():
+        pytest.fail(f"{FMU_BUILD} is missing: run `cargo build --release -p fmu-build`")
+    return run([FMU_BUILD, *args], env={**os.environ, **(env or {})}, cwd=REPO)
+
+
+def stub_library(tmp: Path, compiler: str, extra: str | None, out: str) -> Path:
+    """A C library exporting the 44 fmi2 names (and `extra`)."""
+    names = fmi2_function_names() + ([extra] if extra else [])
+    src = tmp / "stub.c"
+    decl = "__declspec(dllexport) " if "mingw" in compiler else ""
+    src.write_text("".join(f"{decl}int {n}(void) {{ return 0; }}\n" for n in names))
+    lib = tmp / out
+    r = run([compiler, "-shared", "-fPIC", "-O1", "-s", "-o", lib, src])
+    assert r.returncode == 0, r.stderr
+    return lib
+
+
+@pytest.mark.parametrize("platform,compiler,ext", [
+    ("linux64", "gcc", "so"), ("win64", MINGW_GCC, "dll")])
+def test_fmu_build_check_rejects_an_extra_export(tmp_path, platform, compiler, ext):
+    tool(compiler, "gcc" if compiler == "gcc" else "gcc-mingw-w64-x86-64")
+    good = stub_library(tmp_path, compiler, None, f"good.{ext}")
+    r = fmu_build("--check-binary", platform, good)
+    assert r.returncode == 0, r.stderr
+    bad = stub_library(tmp_path, compiler, "extra_function", f"bad.{ext}")
+    r = fmu_build("--check-binary", platform, bad)
+    assert r.returncode != 0 and "extra_function" in r.stderr, r.stderr
+    # Right exports, wrong format for the platform.
+    r = fmu_build("--check-binary", "darwin64", good)
+    assert r.returncode != 0 and "universal" in r.stderr, r.stderr
+
+
+def test_all_platforms_without_cross_tools_names_the_packages(tmp_path):
+    out = tmp_path / "fmu"
+    r = fmu_build("--all-platforms", "--out-dir", out, env={
+        "FMU_BUILD_MINGW_GCC": "/nonexistent/x86_64-w64-mingw32-gcc",
+        "FMU_BUILD_LIPO": "/nonexistent/llvm-lipo",
+        "FMU_BUILD_TOOLS": str(tmp_path / "no-tools"),
+    })
+    assert r.returncode != 0
+    for package in ("gcc-mingw-w64-x86-64", "apt package llvm", "cargo-zigbuild", "ziglang"):
+        assert package in r.stderr, (package, r.stderr)
+    assert "scripts/platforms.sh" in r.stderr
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_a_failed_platform_build_leaves_no_fmu(tmp_path):
+    # Every cargo build is fresh from the test command's --all-platforms run; joining the macOS
+    # slices fails. Nothing may be written, not even a partial archive.
+    out = tmp_path / "fmu"
+    r = fmu_build("--all-platforms", "--out-dir", out, env={"FMU_BUILD_LIPO": "/bin/false"})
+    assert r.returncode != 0
+    assert "-create failed" in r.stderr, r.stderr
+    assert not out.exists() or not any(out.iterdir()), list(out.iterdir())
+
+
+# ---------------------------------------------------------------------------------------------
+# win64 under Wine against linux64, with the same C master.
+
+LIMIT_CYCLE = {"k_p": 6.5e5, "k_i": 1e6, "k_d": 20.0}
+OUTPUTS = {"alpha": ["q_t", "v_t", "z", "e_int", "e", "F_friction", "F_control"],
+           "beta": ["q_t", "q_b", "v_t", "v_b", "z", "e_int", "e", "F_friction", "F_FI",
+                    "F_control"]}
+N_STATES = {"alpha": 4, "beta": 6}
+H_CS, N_CS = 1e-3, 2000          # the default experiment: 2 s at 1 kHz
+H_ME, N_ME = 2e-6, 20000         # explicit Euler well inside its stability limit, 40 ms
+SAVE_AT = 1000
+
+
+class Masters:
+    def __init__(self, tmp: Path):
+        self.tmp = tmp
+        tool("gcc", "gcc")
+        tool(MINGW_GCC, "gcc-mingw-w64-x86-64")
+        if not Path(WINE).is_file():
+            pytest.fail(f"{WINE} is missing: install the Debian package wine64 "
+                        "(bash scripts/platforms.sh --with-wine does)")
+        self.linux = tmp / "master"
+        self.windows = tmp / "master.exe"
+        r = run(["gcc", "-O2", "-std=c99", "-Wall", "-Werror", "-o", self.linux,
+                 MASTER_SRC / "master.c", "-ldl"])
+        assert r.returncode == 0, r.stderr
+        # C99 printf (17 significant digits printed exactly as on Linux).
+        r = run([MINGW_GCC, "-O2", "-std=c99", "-Wall", "-Werror", "-D__USE_MINGW_ANSI_STDIO=1",
+                 "-o", self.windows, MASTER_SRC / "master.c"])
+        assert r.returncode == 0, r.stderr
+        # Test-only stand-in for bcryptprimitives.dll, which Wine 8 lacks; found next to the exe.
+        r = run([MINGW_GCC, "-O2", "-shared", "-o", tmp / "bcryptprimitives.dll",
+                 MASTER_SRC / "bcryptprimitives.c", MASTER_SRC / "bcryptprimitives.def",
+                 "-ladvapi32"])
+        assert r.returncode == 0, r.stderr
+        self.env = {**os.environ, "WINEPREFIX": str(tmp / "wineprefix"), "WINEDEBUG": "-all",
+                    "WINEDLLOVERRIDES": "mscoree,mshtml=", "DISPLAY": ""}
+        self.env.pop("WAYLAND_DISPLAY", None)
+
+    @staticmethod
+    def win_path(p: Path) -> str:
+        return "Z:" + str(p).replace("/", "\\")
+
+    def run(self, system, platform, mode, h, n, params, *extra):
+        vs = variables(system)
+        guid = fmu_guid(system)
+        sets = ",".join(f"{vs[k].valueReference}={v!r}" for k, v in params.items()) or "-"
+        outs = ",".join(str(vs[k].valueReference) for k in OUTPUTS[system])
+        lib = binary(system, platform)
+        env = {**self.env, "MASTER_NX": str(N_STATES[system])}
+        if platform == "win64":
+            extra = [self.win_path(Path(e)) if isinstance(e, Path) else e for e in extra]
+            cmd = [WINE, self.windows, self.win_path(lib), guid, mode, repr(h), str(n), sets, outs,
+                   *extra]
+        else:
+            cmd = [self.linux, lib, guid, mode, repr(h), str(n), sets, outs, *extra]
+        r = run(cmd, env=env, timeout=900)
+        assert r.returncode == 0, (platform, r.returncode, r.stderr[-2000:])
+        rows = np.array([[float(x) for x in ln.split()] for ln in r.stdout.splitlines()])
+        assert rows.shape[1] == 1 + len(OUTPUTS[system]), rows.shape
+        return rows
+
+
+def fmu_guid(system: str) -> str:
+    with zipfile.ZipFile(fmu_file(system)) as z:
+        xml = z.read("modelDescription.xml").decode()
+    return re.search(r'guid="([^"]+)"', xml).group(1)
+
+
+@pytest.fixture(scope="module")
+def masters():
+    tmp = Path(tempfile.mkdtemp(prefix="motion-stage-wine-"))
+    yield Masters(tmp)
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+def assert_same_signals(win, lin, what):
+    assert win.shape == lin.shape, (what, win.shape, lin.shape)
+    np.testing.assert_array_equal(win[:, 0], lin[:, 0])
+    for j in range(1, lin.shape[1]):
+        span = np.ptp(lin[:, j])
+        # The issue's criterion: 1e-9 of each signal's range (floor for a constant signal).
+        tol = 1e-9 * span if span > 0 else 1e-300
+        err = np.max(np.abs(win[:, j] - lin[:, j]))
+        assert err <= tol, f"{what}: column {j}: max |win - linux| = {err:.3e}, range {span:.3e}"
+
+
+@pytest.mark.parametrize("scenario", ["default", "limit_cycle"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_win64_under_wine_matches_linux64_in_co_simulation(masters, system, scenario):
+    params = LIMIT_CYCLE if scenario == "limit_cycle" else {}
+    lin = masters.run(system, "linux64", "cs", H_CS, N_CS, params)
+    win = masters.run(system, "win64", "cs", H_CS, N_CS, params)
+    # The run moved: q_t follows the 10 mm/s ramp to about 2 cm.
+    assert 0.015 < lin[-1, 1] < 0.025, lin[-1]
+    assert_same_signals(win, lin, f"{system} {scenario} CS")
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_win64_under_wine_matches_linux64_in_model_exchange_euler(masters, system):
+    lin = masters.run(system, "linux64", "me", H_ME, N_ME, {})
+    win = masters.run(system, "win64", "me", H_ME, N_ME, {})
+    assert np.all(np.isfinite(lin)) and np.ptp(lin[:, 1]) > 0
+    assert_same_signals(win, lin, f"{system} ME Euler")
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_state_serialized_on_linux64_continues_on_win64(masters, system, tmp_path):
+    state = tmp_path / "state.bin"
+    full = masters.run(system, "linux64", "cs", H_CS, N_CS, LIMIT_CYCLE, "--save", str(SAVE_AT),
+                       state)
+    assert state.stat().st_size > 0
+    resumed = masters.run(system, "win64", "cs", H_CS, N_CS, {}, "--load", str(SAVE_AT), state)
+    # The gains come with the state: the resumed run is the limit-cycle one, not the default.
+    assert_same_signals(resumed, full[SAVE_AT:], f"{system} resumed on win64")
