@@ -23,6 +23,13 @@ for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
 
+# The shipped FMUs: linux64 (glibc 2.17), win64 and darwin64 in each, replacing the native-only
+# ones above; the Python suite below runs on these. Installs the cross tools and Wine first.
+step "bash scripts/platforms.sh --with-wine (fmu-build --all-platforms)"
+platforms_start=$(date +%s)
+bash scripts/platforms.sh --with-wine
+echo "all-platform build: $(( $(date +%s) - platforms_start )) s"
+
 step "Python environment (.venv from tests/python/requirements.txt)"
 source scripts/venv.sh
 ensure_venv
