@@ -8,7 +8,11 @@
  * --save K FILE: after step K, writes the serialized FMU state to FILE (the run goes on).
  * --load K FILE: after initialization, restores the state serialized in FILE and runs steps
  *                K+1..N (CS only).
+ * With MASTER_TIMING set, prints the mean wall time per fmi2DoStep to stderr.
  * The exit code is 0 only if every FMI call returned fmi2OK. */
+#ifndef _WIN32
+#define _POSIX_C_SOURCE 200809L
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,11 +23,25 @@
 typedef HMODULE lib_t;
 static lib_t lib_open(const char *p) { return LoadLibraryExA(p, NULL, LOAD_WITH_ALTERED_SEARCH_PATH); }
 static void *lib_sym(lib_t h, const char *n) { return (void *)GetProcAddress(h, n); }
+static double now(void)
+{
+    LARGE_INTEGER c, f;
+    QueryPerformanceCounter(&c);
+    QueryPerformanceFrequency(&f);
+    return (double)c.QuadPart / (double)f.QuadPart;
+}
 #else
 #include <dlfcn.h>
 typedef void *lib_t;
 static lib_t lib_open(const char *p) { return dlopen(p, RTLD_NOW | RTLD_LOCAL); }
 static void *lib_sym(lib_t h, const char *n) { return dlsym(h, n); }
+#include <time.h>
+static double now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
 #endif
 
 typedef void *comp_t;
@@ -186,8 +204,12 @@ int main(int argc, char **argv)
     if (cs) {
         do_step_t do_step = (do_step_t)sym("fmi2DoStep");
         reals_t get_real = (reals_t)sym("fmi2GetReal");
+        double step_time = 0.0;
         for (i = k0 + 1; i <= n; i++) {
-            ok(do_step(c, (i - 1) * h, h, 1), "fmi2DoStep");
+            double t0 = now();
+            status_t s = do_step(c, (i - 1) * h, h, 1);
+            step_time += now() - t0;
+            ok(s, "fmi2DoStep");
             ok(get_real(c, out_vr, n_out, y), "fmi2GetReal");
             print_row(i * h, y, n_out);
             if (i == save_k) {
@@ -205,6 +227,8 @@ int main(int argc, char **argv)
                 ok(((get_state_t)sym("fmi2FreeFMUstate"))(c, &st), "fmi2FreeFMUstate");
             }
         }
+        if (getenv("MASTER_TIMING") && n > k0)
+            fprintf(stderr, "seconds per fmi2DoStep: %.6e\n", step_time / (n - k0));
         ok(((comp_fn_t)sym("fmi2Terminate"))(c), "fmi2Terminate");
     } else {
         /* Model Exchange: event iteration once, then explicit Euler on the continuous states. */
