@@ -29,7 +29,7 @@ for scenario in default limit_cycle; do
                 /usr/lib/wine/wine64 "$T/master.exe" "Z:${T//\//\\}\\beta\\binaries\\win64\\MotionStageBeta.dll" \
                     "$guid" cs 0.001 10000 "$sets" "$outs" 2>&1 >/dev/null
             fi
-        done | grep -o '[0-9.e+-]*$' | median > "$T/$scenario.$platform"
+        done | tr -d '\r' | grep -o '[0-9.e+-]*$' | median > "$T/$scenario.$platform"
     done
     lin=$(cat "$T/$scenario.linux64")
     win=$(cat "$T/$scenario.win64")
