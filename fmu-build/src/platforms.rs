@@ -137,7 +137,7 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
         &std::env::var_os("PATH").unwrap_or_default(),
     ));
     let path = std::env::join_paths(paths).map_err(|e| format!("bad PATH: {e}"))?;
-    let install = "run `bash scripts/platforms.sh`, which installs it";
+    let install = "run `bash scripts/platforms.sh`, which installs them";
     let mut missing = Vec::new();
 
     let cargo = env_or("FMU_BUILD_CROSS_CARGO", "/usr/bin/cargo");
