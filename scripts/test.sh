@@ -53,7 +53,8 @@ fi
 step "pytest tests/python"
 # pytest exits 5 when it collects no tests: that counts as a failure here, like any non-zero code.
 set +e
-.venv/bin/python -m pytest tests/python -q
+# test_platforms.py needs the all-platform FMUs (bash scripts/platforms.sh --with-wine, README).
+.venv/bin/python -m pytest tests/python -q --ignore=tests/python/test_platforms.py
 rc=$?
 set -e
 if [[ $rc -eq 5 ]]; then
