@@ -26,20 +26,6 @@ fn stepped(md: &ModelDescription, ty: i32, steps: u32) -> Fmu {
     f
 }
 
-fn serialize(f: &Fmu) -> Vec<u8> {
-    let mut s: FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, OK);
-    let mut n = 0;
-    assert_eq!(unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) }, OK);
-    let mut b = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi2SerializeFMUstate(f.c, s, b.as_mut_ptr(), n) },
-        OK
-    );
-    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, OK);
-    b
-}
-
 /// 64-bit FNV-1a, the checksum the format documents (src/instance/fmu_state.rs), written again.
 fn fnv1a64(bytes: &[u8]) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -79,7 +65,7 @@ fn corrupted_serialized_states_are_rejected_and_the_instance_keeps_working() {
     for (mi, md) in mds.iter().enumerate() {
         for ty in [CO_SIMULATION, MODEL_EXCHANGE] {
             let f = stepped(md, ty, 50);
-            let good = serialize(&f);
+            let good = f.serialized_state();
             // The intact buffer is accepted (so rejections below are due to the mutation).
             let mut s: FmuState = ptr::null_mut();
             let st = unsafe { fmi2DeSerializeFMUstate(f.c, good.as_ptr(), good.len(), &mut s) };
@@ -141,9 +127,9 @@ fn corrupted_serialized_states_are_rejected_and_the_instance_keeps_working() {
             }
             // Another system's and another interface's buffers.
             let other = stepped(&mds[1 - mi], ty, 5);
-            rejected(&f, &serialize(&other), "other system");
+            rejected(&f, &other.serialized_state(), "other system");
             let other_ty = stepped(md, CO_SIMULATION + MODEL_EXCHANGE - ty, 5);
-            rejected(&f, &serialize(&other_ty), "other fmuType");
+            rejected(&f, &other_ty.serialized_state(), "other fmuType");
             tried += 2;
 
             // After all that the instance continues exactly like its untouched twin.

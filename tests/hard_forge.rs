@@ -514,39 +514,25 @@ impl Model {
     }
 }
 
-fn get_state(f: &Fmu) -> Vec<u8> {
-    let mut s: FmuState = ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut s) }, OK);
-    let mut n = 0;
-    assert_eq!(unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut n) }, OK);
-    let mut b = vec![0u8; n];
-    assert_eq!(
-        unsafe { fmi2SerializeFMUstate(f.c, s, b.as_mut_ptr(), n) },
-        OK
-    );
-    assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut s) }, OK);
-    b
-}
-
 /// Honest states of one model and interface, with a name each.
 fn honest_states(m: &Model, ty: i32) -> Vec<(String, Vec<u8>)> {
     let md = &m.md;
     let mut out = Vec::new();
     let f = Fmu::instantiate(md, ty, "honest", false);
     assert_eq!(f.set_real(&[md.vr("k_p")], &[2.5e4]), OK);
-    out.push(("instantiated".to_string(), get_state(&f)));
+    out.push(("instantiated".to_string(), f.serialized_state()));
     f.init();
-    out.push(("initialized".to_string(), get_state(&f)));
+    out.push(("initialized".to_string(), f.serialized_state()));
     if ty == CO_SIMULATION {
         for k in 0..50 {
             assert_eq!(f.do_step(k as f64 * 1e-3, 1e-3), OK);
         }
-        out.push(("50 steps".to_string(), get_state(&f)));
+        out.push(("50 steps".to_string(), f.serialized_state()));
         // Steps with a few internal steps each, ending inside the last internal step.
         for k in 0..7 {
             assert_eq!(f.do_step(0.05 + k as f64 * 1e-4, 1e-4), OK);
         }
-        out.push(("short steps".to_string(), get_state(&f)));
+        out.push(("short steps".to_string(), f.serialized_state()));
         // The implicit method, and the external reference with input derivatives pending.
         let g = Fmu::instantiate(md, ty, "honest", false);
         let vr = |n: &str| md.vr(n);
@@ -561,7 +547,10 @@ fn honest_states(m: &Model, ty: i32) -> Vec<(String, Vec<u8>)> {
             assert_eq!(g.set_real(&ins, &[0.01 * t, 0.01]), OK);
             assert_eq!(g.do_step(t, 1e-3), OK);
         }
-        out.push(("implicit, external reference".to_string(), get_state(&g)));
+        out.push((
+            "implicit, external reference".to_string(),
+            g.serialized_state(),
+        ));
         assert_eq!(
             unsafe {
                 fmi2SetRealInputDerivatives(g.c, ins.as_ptr(), 1, [1].as_ptr(), [0.01].as_ptr())
@@ -571,10 +560,10 @@ fn honest_states(m: &Model, ty: i32) -> Vec<(String, Vec<u8>)> {
         assert_eq!(g.do_step(0.03, 1e-3), OK);
         out.push((
             "after a step with input derivatives".to_string(),
-            get_state(&g),
+            g.serialized_state(),
         ));
         assert_eq!(unsafe { fmi2Terminate(g.c) }, OK);
-        out.push(("terminated".to_string(), get_state(&g)));
+        out.push(("terminated".to_string(), g.serialized_state()));
     } else {
         unsafe {
             assert_eq!(fmi2EnterContinuousTimeMode(f.c), OK);
@@ -584,7 +573,7 @@ fn honest_states(m: &Model, ty: i32) -> Vec<(String, Vec<u8>)> {
                 .collect();
             assert_eq!(fmi2SetContinuousStates(f.c, x.as_ptr(), x.len()), OK);
         }
-        out.push(("continuous time mode".to_string(), get_state(&f)));
+        out.push(("continuous time mode".to_string(), f.serialized_state()));
     }
     out
 }

@@ -417,7 +417,13 @@ where
                         self.inputs = Inputs::from_array(a);
                         // The state stays continuous: the integrator keeps its step size
                         // controller (synced below, so the next step needs no `dirty`).
-                        self.integrator.input_changed();
+                        // Before initialization there is nothing to keep: exit rebuilds it.
+                        if !matches!(
+                            self.state,
+                            FmiState::Instantiated | FmiState::InitializationMode
+                        ) {
+                            self.integrator.input_changed();
+                        }
                         changed = true;
                     }
                 }

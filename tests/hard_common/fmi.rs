@@ -7,6 +7,7 @@
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
+use std::ptr;
 use std::sync::Mutex;
 
 pub type Component = *mut c_void;
@@ -384,6 +385,21 @@ pub struct Fmu {
 unsafe impl Send for Fmu {}
 
 impl Fmu {
+    /// The instance's FMU state, serialized (the state itself is freed again).
+    pub fn serialized_state(&self) -> Vec<u8> {
+        let mut s: FmuState = ptr::null_mut();
+        assert_eq!(unsafe { fmi2GetFMUstate(self.c, &mut s) }, OK);
+        let mut n = 0;
+        assert_eq!(unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut n) }, OK);
+        let mut b = vec![0u8; n];
+        assert_eq!(
+            unsafe { fmi2SerializeFMUstate(self.c, s, b.as_mut_ptr(), n) },
+            OK
+        );
+        assert_eq!(unsafe { fmi2FreeFMUstate(self.c, &mut s) }, OK);
+        b
+    }
+
     pub fn instantiate(md: &ModelDescription, fmu_type: c_int, name: &str, keep: bool) -> Fmu {
         Self::try_instantiate(md, fmu_type, name, keep).expect("fmi2Instantiate returned NULL")
     }

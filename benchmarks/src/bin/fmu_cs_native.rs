@@ -196,11 +196,9 @@ impl Fmu {
             .unwrap_or_else(|| panic!("no variable {name}"))
     }
 
-    /// One co-simulation run with communication step `t_end / n`; states into `out`.
-    fn run(&self, sc: &Scenario, rtol: f64, n: usize, state_vrs: &[u32], out: &mut Vec<f64>) {
-        let a = &self.api;
-        let name = c"bench";
-        let c = (a.instantiate)(
+    /// A Co-Simulation instance named `name` with the scenario's parameters and `rel_tol` set.
+    fn instantiate_with(&self, name: &std::ffi::CStr, sc: &Scenario, rtol: f64) -> Component {
+        let c = (self.api.instantiate)(
             name.as_ptr(),
             1,
             self.guid.as_ptr(),
@@ -210,17 +208,22 @@ impl Fmu {
             0,
         );
         assert!(!c.is_null(), "fmi2Instantiate failed");
-        let ok = |s: Status, what: &str| assert!(s == 0, "{what} returned {s}");
         let (pv, pr): (Vec<u32>, Vec<f64>) = sc
             .params
             .iter()
             .map(|(k, v)| (self.vr(k), *v))
             .chain(std::iter::once((self.vr("rel_tol"), rtol)))
             .unzip();
-        ok(
-            (a.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr()),
-            "fmi2SetReal",
-        );
+        let s = (self.api.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr());
+        assert!(s == 0, "fmi2SetReal returned {s}");
+        c
+    }
+
+    /// One co-simulation run with communication step `t_end / n`; states into `out`.
+    fn run(&self, sc: &Scenario, rtol: f64, n: usize, state_vrs: &[u32], out: &mut Vec<f64>) {
+        let a = &self.api;
+        let c = self.instantiate_with(c"bench", sc, rtol);
+        let ok = |s: Status, what: &str| assert!(s == 0, "{what} returned {s}");
         ok(
             (a.setup_experiment)(c, 1, rtol, 0.0, 1, sc.t_end),
             "fmi2SetupExperiment",
@@ -293,27 +296,8 @@ impl Fmu {
         out: &mut Vec<f64>,
     ) -> Result<(), f64> {
         let a = &self.api;
-        let c = (a.instantiate)(
-            c"master".as_ptr(),
-            1,
-            self.guid.as_ptr(),
-            self.resources.as_ptr(),
-            &self.callbacks,
-            0,
-            0,
-        );
-        assert!(!c.is_null(), "fmi2Instantiate failed");
+        let c = self.instantiate_with(c"master", sc, rtol);
         let ok = |s: Status, what: &str| assert!(s == 0, "{what} returned {s}");
-        let (pv, pr): (Vec<u32>, Vec<f64>) = sc
-            .params
-            .iter()
-            .map(|(k, v)| (self.vr(k), *v))
-            .chain(std::iter::once((self.vr("rel_tol"), rtol)))
-            .unzip();
-        ok(
-            (a.set_real)(c, pv.as_ptr(), pv.len(), pr.as_ptr()),
-            "fmi2SetReal",
-        );
         let t_end = sc.t_end;
         if master == Master::Pid {
             let vr = [self.vr("use_internal_controller")];
