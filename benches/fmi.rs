@@ -6,9 +6,12 @@ use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion
 use std::ffi::CString;
 use std::time::Duration;
 
-use motion_stage::fmi2::recorder::silent_callbacks;
+#[path = "../tests/fmi_support/mod.rs"]
+mod fmi_support;
+
+use fmi_support::ffi::*;
+use fmi_support::recorder::silent_callbacks;
 use motion_stage::fmi2::types::*;
-use motion_stage::fmi2::*;
 use motion_stage::instance::model_description::guid;
 use motion_stage::instance::variables::VR_Q_T;
 use motion_stage::model::{Beta, Options, Params, StageModel, System};

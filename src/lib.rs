@@ -7,7 +7,10 @@
 //! [`instance`] (the FMI 2.0 state machine and variable table, safe Rust) and [`fmi2`] (the
 //! exported C functions).
 
+#![deny(unsafe_code)]
+
 pub mod analysis;
+#[allow(unsafe_code)]
 pub mod fmi2;
 pub mod instance;
 pub mod model;

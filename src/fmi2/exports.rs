@@ -1,13 +1,15 @@
-//! The exported `fmi2*` symbols.
+//! The exported `fmi2*` symbols: each converts its C arguments and calls one method of
+//! [`Instance`].
 //!
-//! They are safe `extern "C"` functions so that Rust callers (tests, benches) need no `unsafe`;
-//! the pointers they receive are trusted as the FMI standard defines them (valid for the stated
-//! length, or NULL, which is checked).
-#![allow(
-    non_snake_case,
-    non_upper_case_globals,
-    clippy::not_unsafe_ptr_arg_deref
-)]
+//! # Safety
+//!
+//! Functions that read or write through pointer arguments are `unsafe`: the importer must pass
+//! each pointer either NULL (checked: an error, never a dereference) or valid for the length that
+//! FMI 2.0 gives it (`nvr` values, a NUL-terminated string, one output value), as `fmi2Functions.h`
+//! requires. Component and FMU-state handles are never dereferenced: they are looked up in
+//! [`super::handles`], so any value is safe to pass, and the functions that take nothing else are
+//! safe to call.
+#![allow(non_snake_case, non_upper_case_globals)]
 
 use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
@@ -106,7 +108,10 @@ fn guard(
 }
 
 /// A slice from a C array; NULL is allowed only for `n == 0`.
-fn slice<'a, T>(
+///
+/// # Safety
+/// A non-NULL `p` points to `n` initialized values that stay valid and unaliased for `'a`.
+unsafe fn slice<'a, T>(
     inst: &Instance,
     fname: &str,
     what: &str,
@@ -124,7 +129,9 @@ fn slice<'a, T>(
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
 }
 
-fn slice_mut<'a, T>(
+/// # Safety
+/// As [`slice`], for writing.
+unsafe fn slice_mut<'a, T>(
     inst: &Instance,
     fname: &str,
     what: &str,
@@ -142,7 +149,9 @@ fn slice_mut<'a, T>(
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
 }
 
-fn out_ptr<'a, T>(
+/// # Safety
+/// A non-NULL `p` points to writable memory of its type, valid for `'a`.
+unsafe fn out_ptr<'a, T>(
     inst: &Instance,
     fname: &str,
     what: &str,
@@ -165,7 +174,9 @@ macro_rules! tri {
     };
 }
 
-fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
+/// # Safety
+/// A non-NULL `p` is a NUL-terminated string valid for `'a`.
+unsafe fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
     if p.is_null() {
         return None;
     }
@@ -187,8 +198,10 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 
 // ----- creation and destruction --------------------------------------------------------------
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2Instantiate(
+pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
     fmuType: fmi2Type,
     fmuGUID: fmi2String,
@@ -203,7 +216,7 @@ pub extern "C" fn fmi2Instantiate(
         }
         // SAFETY: non-NULL, points to the importer's callback struct; copied, not kept.
         let cb = unsafe { *functions };
-        let name = str_arg(instanceName);
+        let name = unsafe { str_arg(instanceName) };
         let sink = CLogger {
             logger: cb.logger,
             env: cb.componentEnvironment,
@@ -232,7 +245,7 @@ pub extern "C" fn fmi2Instantiate(
                 return ptr::null_mut();
             }
         };
-        let Some(guid) = str_arg(fmuGUID) else {
+        let Some(guid) = (unsafe { str_arg(fmuGUID) }) else {
             sink.log(
                 Status::Error,
                 "logStatusError",
@@ -272,24 +285,28 @@ pub extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| drop(COMPONENTS.remove(c as usize))));
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SetDebugLogging(
+pub unsafe extern "C" fn fmi2SetDebugLogging(
     c: fmi2Component,
     loggingOn: fmi2Boolean,
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
     guard(c, "fmi2SetDebugLogging", |inst| {
-        let cats = tri!(slice(
-            inst,
-            "fmi2SetDebugLogging",
-            "categories",
-            categories,
-            nCategories
-        ));
+        let cats = tri!(unsafe {
+            slice(
+                inst,
+                "fmi2SetDebugLogging",
+                "categories",
+                categories,
+                nCategories,
+            )
+        });
         let mut names = Vec::with_capacity(cats.len());
         for &p in cats {
-            match str_arg(p) {
+            match unsafe { str_arg(p) } {
                 Some(s) => names.push(s),
                 None => {
                     inst.log_error("fmi2SetDebugLogging: a category is NULL or not UTF-8");
@@ -349,16 +366,18 @@ pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 
 macro_rules! getter {
     ($fname:ident, $ty:ty, $method:ident) => {
+        /// # Safety
+        /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
         #[no_mangle]
-        pub extern "C" fn $fname(
+        pub unsafe extern "C" fn $fname(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
             value: *mut $ty,
         ) -> fmi2Status {
             guard(c, stringify!($fname), |inst| {
-                let vrs = tri!(slice(inst, stringify!($fname), "vr", vr, nvr));
-                let out = tri!(slice_mut(inst, stringify!($fname), "value", value, nvr));
+                let vrs = tri!(unsafe { slice(inst, stringify!($fname), "vr", vr, nvr) });
+                let out = tri!(unsafe { slice_mut(inst, stringify!($fname), "value", value, nvr) });
                 inst.$method(vrs, out)
             })
         }
@@ -367,16 +386,18 @@ macro_rules! getter {
 
 macro_rules! setter {
     ($fname:ident, $ty:ty, $method:ident) => {
+        /// # Safety
+        /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
         #[no_mangle]
-        pub extern "C" fn $fname(
+        pub unsafe extern "C" fn $fname(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
             value: *const $ty,
         ) -> fmi2Status {
             guard(c, stringify!($fname), |inst| {
-                let vrs = tri!(slice(inst, stringify!($fname), "vr", vr, nvr));
-                let vals = tri!(slice(inst, stringify!($fname), "value", value, nvr));
+                let vrs = tri!(unsafe { slice(inst, stringify!($fname), "vr", vr, nvr) });
+                let vals = tri!(unsafe { slice(inst, stringify!($fname), "value", value, nvr) });
                 inst.$method(vrs, vals)
             })
         }
@@ -390,30 +411,34 @@ setter!(fmi2SetReal, fmi2Real, set_real);
 setter!(fmi2SetInteger, fmi2Integer, set_integer);
 setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetString(
+pub unsafe extern "C" fn fmi2GetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
     guard(c, "fmi2GetString", |inst| {
-        let vrs = tri!(slice(inst, "fmi2GetString", "vr", vr, nvr));
-        tri!(slice_mut(inst, "fmi2GetString", "value", value, nvr));
+        let vrs = tri!(unsafe { slice(inst, "fmi2GetString", "vr", vr, nvr) });
+        tri!(unsafe { slice_mut(inst, "fmi2GetString", "value", value, nvr) });
         inst.get_string(vrs)
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SetString(
+pub unsafe extern "C" fn fmi2SetString(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
     guard(c, "fmi2SetString", |inst| {
-        let vrs = tri!(slice(inst, "fmi2SetString", "vr", vr, nvr));
-        tri!(slice(inst, "fmi2SetString", "value", value, nvr));
+        let vrs = tri!(unsafe { slice(inst, "fmi2SetString", "vr", vr, nvr) });
+        tri!(unsafe { slice(inst, "fmi2SetString", "value", value, nvr) });
         inst.set_string(vrs)
     })
 }
@@ -441,10 +466,15 @@ fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUs
     }
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2GetFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     guard(c, "fmi2GetFMUstate", |inst| {
-        let slot = tri!(out_ptr(inst, "fmi2GetFMUstate", "FMUstate", FMUstate));
+        let slot = tri!(unsafe { out_ptr(inst, "fmi2GetFMUstate", "FMUstate", FMUstate) });
         let existing = if slot.is_null() {
             None
         } else {
@@ -471,136 +501,91 @@ pub extern "C" fn fmi2GetFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate)
 
 #[no_mangle]
 pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    guard(c, "fmi2SetFMUstate", |inst| match fmu_state(FMUstate) {
-        Some(s) => inst.set_fmu_state(s),
-        None => {
-            inst.log_error("fmi2SetFMUstate: FMUstate is NULL or not a state of this FMU");
-            Status::Error
-        }
+    guard(c, "fmi2SetFMUstate", |inst| {
+        inst.set_fmu_state(fmu_state(FMUstate).map(|s| &*s))
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2FreeFMUstate(c: fmi2Component, FMUstate: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe extern "C" fn fmi2FreeFMUstate(
+    c: fmi2Component,
+    FMUstate: *mut fmi2FMUstate,
+) -> fmi2Status {
     guard(c, "fmi2FreeFMUstate", |inst| {
-        let s = inst.check_call(&func::FREE_FMU_STATE);
-        if s != Status::Ok {
+        let s = inst.free_fmu_state();
+        if s != Status::Ok || FMUstate.is_null() {
             return s;
-        }
-        if FMUstate.is_null() {
-            return Status::Ok;
         }
         // SAFETY: non-NULL pointer to the importer's fmi2FMUstate variable.
         let slot = unsafe { &mut *FMUstate };
         if slot.is_null() {
             return Status::Ok;
         }
-        let Some(st) = STATES.remove(*slot as usize) else {
+        if STATES.remove(*slot as usize).is_none() {
             inst.log_error(
                 "fmi2FreeFMUstate: *FMUstate is not a live state of this FMU (already freed, or \
                  never returned by fmi2GetFMUstate / fmi2DeSerializeFMUstate)",
             );
             return Status::Error;
-        };
-        drop(st);
+        }
         *slot = ptr::null_mut();
         Status::Ok
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SerializedFMUstateSize(
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    guard(c, "fmi2SerializedFMUstateSize", |inst| {
-        let s = inst.check_call(&func::SERIALIZED_FMU_STATE_SIZE);
-        if s != Status::Ok {
-            return s;
-        }
-        let out = tri!(out_ptr(inst, "fmi2SerializedFMUstateSize", "size", size));
-        match fmu_state(FMUstate) {
-            Some(st) => {
-                *out = inst.serialize_state(st).len();
-                Status::Ok
-            }
-            None => {
-                inst.log_error(
-                    "fmi2SerializedFMUstateSize: FMUstate is NULL or not a state of this FMU",
-                );
-                Status::Error
-            }
-        }
+    const F: &str = "fmi2SerializedFMUstateSize";
+    guard(c, F, |inst| {
+        let out = tri!(unsafe { out_ptr(inst, F, "size", size) });
+        *out = tri!(inst.serialized_fmu_state_size(fmu_state(FMUstate).map(|s| &*s)));
+        Status::Ok
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SerializeFMUstate(
+pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: fmi2Component,
     FMUstate: fmi2FMUstate,
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    guard(c, "fmi2SerializeFMUstate", |inst| {
-        let s = inst.check_call(&func::SERIALIZE_FMU_STATE);
-        if s != Status::Ok {
-            return s;
-        }
-        let Some(st) = fmu_state(FMUstate) else {
-            inst.log_error("fmi2SerializeFMUstate: FMUstate is NULL or not a state of this FMU");
-            return Status::Error;
-        };
-        let bytes = inst.serialize_state(st);
-        if size < bytes.len() {
-            inst.log_error(&format!(
-                "fmi2SerializeFMUstate: buffer of {size} bytes is too small, {} needed \
-                 (see fmi2SerializedFMUstateSize)",
-                bytes.len()
-            ));
-            return Status::Error;
-        }
-        let out = tri!(slice_mut(
-            inst,
-            "fmi2SerializeFMUstate",
-            "serializedState",
-            serializedState,
-            bytes.len()
-        ));
-        for (o, b) in out.iter_mut().zip(&bytes) {
-            *o = *b as fmi2Byte;
-        }
-        Status::Ok
+    const F: &str = "fmi2SerializeFMUstate";
+    guard(c, F, |inst| {
+        let buffer = serializedState as *mut u8;
+        let out = tri!(unsafe { slice_mut(inst, F, "serializedState", buffer, size) });
+        inst.serialize_fmu_state(fmu_state(FMUstate).map(|s| &*s), out)
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
+pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: fmi2Component,
     serializedState: *const fmi2Byte,
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    guard(c, "fmi2DeSerializeFMUstate", |inst| {
-        let bytes = tri!(slice(
-            inst,
-            "fmi2DeSerializeFMUstate",
-            "serializedState",
-            serializedState as *const u8,
-            size
-        ));
-        let slot = tri!(out_ptr(
-            inst,
-            "fmi2DeSerializeFMUstate",
-            "FMUstate",
-            FMUstate
-        ));
-        let new = tri!(inst.deserialize_state(bytes));
-        if let Some(old) = fmu_state(*slot) {
-            // Reuse the importer's existing state object.
-            old.core = new.core;
-        } else {
-            *slot = tri!(new_state(inst, "fmi2DeSerializeFMUstate", new));
+    const F: &str = "fmi2DeSerializeFMUstate";
+    guard(c, F, |inst| {
+        let buffer = serializedState as *const u8;
+        let bytes = tri!(unsafe { slice(inst, F, "serializedState", buffer, size) });
+        let slot = tri!(unsafe { out_ptr(inst, F, "FMUstate", FMUstate) });
+        match inst.deserialize_fmu_state(bytes, fmu_state(*slot)) {
+            Ok(Some(new)) => *slot = tri!(new_state(inst, F, new)),
+            Ok(None) => {}
+            Err(s) => return s,
         }
         Status::Ok
     })
@@ -608,8 +593,10 @@ pub extern "C" fn fmi2DeSerializeFMUstate(
 
 // ----- directional derivatives ---------------------------------------------------------------
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetDirectionalDerivative(
+pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
     vUnknown_ref: *const fmi2ValueReference,
     nUnknown: usize,
@@ -620,10 +607,10 @@ pub extern "C" fn fmi2GetDirectionalDerivative(
 ) -> fmi2Status {
     const F: &str = "fmi2GetDirectionalDerivative";
     guard(c, F, |inst| {
-        let unknowns = tri!(slice(inst, F, "vUnknown_ref", vUnknown_ref, nUnknown));
-        let knowns = tri!(slice(inst, F, "vKnown_ref", vKnown_ref, nKnown));
-        let dv_known = tri!(slice(inst, F, "dvKnown", dvKnown, nKnown));
-        let dv_unknown = tri!(slice_mut(inst, F, "dvUnknown", dvUnknown, nUnknown));
+        let unknowns = tri!(unsafe { slice(inst, F, "vUnknown_ref", vUnknown_ref, nUnknown) });
+        let knowns = tri!(unsafe { slice(inst, F, "vKnown_ref", vKnown_ref, nKnown) });
+        let dv_known = tri!(unsafe { slice(inst, F, "dvKnown", dvKnown, nKnown) });
+        let dv_unknown = tri!(unsafe { slice_mut(inst, F, "dvUnknown", dvUnknown, nUnknown) });
         inst.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
     })
 }
@@ -635,18 +622,16 @@ pub extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
     guard(c, "fmi2EnterEventMode", |i| i.enter_event_mode())
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2NewDiscreteStates(
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
     c: fmi2Component,
     eventInfo: *mut fmi2EventInfo,
 ) -> fmi2Status {
     guard(c, "fmi2NewDiscreteStates", |inst| {
-        let out = tri!(out_ptr(
-            inst,
-            "fmi2NewDiscreteStates",
-            "fmi2EventInfo",
-            eventInfo
-        ));
+        let out =
+            tri!(unsafe { out_ptr(inst, "fmi2NewDiscreteStates", "fmi2EventInfo", eventInfo) });
         let mut info = EventInfo::default();
         let s = inst.new_discrete_states(&mut info);
         if s <= Status::Warning {
@@ -671,8 +656,10 @@ pub extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2CompletedIntegratorStep(
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     c: fmi2Component,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
     enterEventMode: *mut fmi2Boolean,
@@ -680,8 +667,8 @@ pub extern "C" fn fmi2CompletedIntegratorStep(
 ) -> fmi2Status {
     const F: &str = "fmi2CompletedIntegratorStep";
     guard(c, F, |inst| {
-        let enter = tri!(out_ptr(inst, F, "enterEventMode", enterEventMode));
-        let term = tri!(out_ptr(inst, F, "terminateSimulation", terminateSimulation));
+        let enter = tri!(unsafe { out_ptr(inst, F, "enterEventMode", enterEventMode) });
+        let term = tri!(unsafe { out_ptr(inst, F, "terminateSimulation", terminateSimulation) });
         let s = inst.completed_integrator_step();
         if s <= Status::Warning {
             *enter = fmi2False;
@@ -696,24 +683,32 @@ pub extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
     guard(c, "fmi2SetTime", |i| i.set_time(time))
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SetContinuousStates(
+pub unsafe extern "C" fn fmi2SetContinuousStates(
     c: fmi2Component,
     x: *const fmi2Real,
     nx: usize,
 ) -> fmi2Status {
     guard(c, "fmi2SetContinuousStates", |inst| {
-        let xs = tri!(slice(inst, "fmi2SetContinuousStates", "x", x, nx));
+        let xs = tri!(unsafe { slice(inst, "fmi2SetContinuousStates", "x", x, nx) });
         inst.set_continuous_states(xs)
     })
 }
 
 macro_rules! me_array_getter {
     ($fname:ident, $arg:literal, $method:ident) => {
+        /// # Safety
+        /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
         #[no_mangle]
-        pub extern "C" fn $fname(c: fmi2Component, values: *mut fmi2Real, n: usize) -> fmi2Status {
+        pub unsafe extern "C" fn $fname(
+            c: fmi2Component,
+            values: *mut fmi2Real,
+            n: usize,
+        ) -> fmi2Status {
             guard(c, stringify!($fname), |inst| {
-                let out = tri!(slice_mut(inst, stringify!($fname), $arg, values, n));
+                let out = tri!(unsafe { slice_mut(inst, stringify!($fname), $arg, values, n) });
                 inst.$method(out)
             })
         }
@@ -724,28 +719,34 @@ me_array_getter!(fmi2GetDerivatives, "derivatives", get_derivatives);
 me_array_getter!(fmi2GetContinuousStates, "x", get_continuous_states);
 me_array_getter!(fmi2GetNominalsOfContinuousStates, "x_nominal", get_nominals);
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetEventIndicators(
+pub unsafe extern "C" fn fmi2GetEventIndicators(
     c: fmi2Component,
     eventIndicators: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
     guard(c, "fmi2GetEventIndicators", |inst| {
-        tri!(slice_mut(
-            inst,
-            "fmi2GetEventIndicators",
-            "eventIndicators",
-            eventIndicators,
-            ni
-        ));
+        tri!(unsafe {
+            slice_mut(
+                inst,
+                "fmi2GetEventIndicators",
+                "eventIndicators",
+                eventIndicators,
+                ni,
+            )
+        });
         inst.get_event_indicators(ni)
     })
 }
 
 // ----- Co-Simulation -------------------------------------------------------------------------
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2SetRealInputDerivatives(
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -754,15 +755,17 @@ pub extern "C" fn fmi2SetRealInputDerivatives(
 ) -> fmi2Status {
     const F: &str = "fmi2SetRealInputDerivatives";
     guard(c, F, |inst| {
-        let vrs = tri!(slice(inst, F, "vr", vr, nvr));
-        let orders = tri!(slice(inst, F, "order", order, nvr));
-        let values = tri!(slice(inst, F, "value", value, nvr));
+        let vrs = tri!(unsafe { slice(inst, F, "vr", vr, nvr) });
+        let orders = tri!(unsafe { slice(inst, F, "order", order, nvr) });
+        let values = tri!(unsafe { slice(inst, F, "value", value, nvr) });
         inst.set_real_input_derivatives(vrs, orders, values)
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetRealOutputDerivatives(
+pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -771,9 +774,9 @@ pub extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> fmi2Status {
     const F: &str = "fmi2GetRealOutputDerivatives";
     guard(c, F, |inst| {
-        let vrs = tri!(slice(inst, F, "vr", vr, nvr));
-        let orders = tri!(slice(inst, F, "order", order, nvr));
-        let out = tri!(slice_mut(inst, F, "value", value, nvr));
+        let vrs = tri!(unsafe { slice(inst, F, "vr", vr, nvr) });
+        let orders = tri!(unsafe { slice(inst, F, "order", order, nvr) });
+        let out = tri!(unsafe { slice_mut(inst, F, "value", value, nvr) });
         inst.get_real_output_derivatives(vrs, orders, out)
     })
 }
@@ -805,14 +808,16 @@ fn status_kind(s: fmi2StatusKind) -> StatusKind {
     }
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetStatus(
+pub unsafe extern "C" fn fmi2GetStatus(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
     guard(c, "fmi2GetStatus", |inst| {
-        let out = tri!(out_ptr(inst, "fmi2GetStatus", "value", value));
+        let out = tri!(unsafe { out_ptr(inst, "fmi2GetStatus", "value", value) });
         match tri!(inst.get_status(&func::GET_STATUS, status_kind(s))) {
             StatusValue::Status(v) => *out = v as fmi2Status,
             _ => return Status::Discard,
@@ -821,14 +826,16 @@ pub extern "C" fn fmi2GetStatus(
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetRealStatus(
+pub unsafe extern "C" fn fmi2GetRealStatus(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
     guard(c, "fmi2GetRealStatus", |inst| {
-        let out = tri!(out_ptr(inst, "fmi2GetRealStatus", "value", value));
+        let out = tri!(unsafe { out_ptr(inst, "fmi2GetRealStatus", "value", value) });
         match tri!(inst.get_status(&func::GET_REAL_STATUS, status_kind(s))) {
             StatusValue::Real(v) => *out = v,
             _ => return Status::Discard,
@@ -837,14 +844,16 @@ pub extern "C" fn fmi2GetRealStatus(
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetIntegerStatus(
+pub unsafe extern "C" fn fmi2GetIntegerStatus(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
     guard(c, "fmi2GetIntegerStatus", |inst| {
-        tri!(out_ptr(inst, "fmi2GetIntegerStatus", "value", value));
+        tri!(unsafe { out_ptr(inst, "fmi2GetIntegerStatus", "value", value) });
         match inst.get_status(&func::GET_INTEGER_STATUS, status_kind(s)) {
             Ok(_) => Status::Discard,
             Err(st) => st,
@@ -852,14 +861,16 @@ pub extern "C" fn fmi2GetIntegerStatus(
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetBooleanStatus(
+pub unsafe extern "C" fn fmi2GetBooleanStatus(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
     guard(c, "fmi2GetBooleanStatus", |inst| {
-        let out = tri!(out_ptr(inst, "fmi2GetBooleanStatus", "value", value));
+        let out = tri!(unsafe { out_ptr(inst, "fmi2GetBooleanStatus", "value", value) });
         match tri!(inst.get_status(&func::GET_BOOLEAN_STATUS, status_kind(s))) {
             StatusValue::Boolean(v) => *out = v as fmi2Boolean,
             _ => return Status::Discard,
@@ -868,14 +879,16 @@ pub extern "C" fn fmi2GetBooleanStatus(
     })
 }
 
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
 #[no_mangle]
-pub extern "C" fn fmi2GetStringStatus(
+pub unsafe extern "C" fn fmi2GetStringStatus(
     c: fmi2Component,
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
     guard(c, "fmi2GetStringStatus", |inst| {
-        tri!(out_ptr(inst, "fmi2GetStringStatus", "value", value));
+        tri!(unsafe { out_ptr(inst, "fmi2GetStringStatus", "value", value) });
         match inst.get_status(&func::GET_STRING_STATUS, status_kind(s)) {
             Ok(_) => Status::Discard,
             Err(st) => st,

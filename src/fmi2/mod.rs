@@ -4,7 +4,6 @@
 
 pub mod exports;
 pub mod handles;
-pub mod recorder;
 pub mod types;
 
 pub use exports::*;

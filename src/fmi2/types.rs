@@ -70,28 +70,3 @@ pub struct fmi2EventInfo {
     pub nextEventTimeDefined: fmi2Boolean,
     pub nextEventTime: fmi2Real,
 }
-
-/// A logger with a fixed argument list, for importers written in stable Rust (which cannot
-/// define variadic functions). It receives the format string, which this FMU always passes with
-/// no further arguments and with `%` escaped as `%%`.
-pub type FixedLogger =
-    extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
-
-/// `logger` as the variadic `fmi2CallbackLogger`. Sound for callers that, like this FMU, pass
-/// no variadic arguments: on the supported C ABIs the fixed arguments are passed identically.
-pub fn variadic_logger(logger: FixedLogger) -> fmi2CallbackLogger {
-    // SAFETY: same fixed parameters; the callee never reads variadic arguments (see above).
-    Some(unsafe {
-        std::mem::transmute::<
-            FixedLogger,
-            unsafe extern "C" fn(
-                fmi2ComponentEnvironment,
-                fmi2String,
-                fmi2Status,
-                fmi2String,
-                fmi2String,
-                ...
-            ),
-        >(logger)
-    })
-}

@@ -511,7 +511,15 @@ impl Instance {
         }
     }
 
-    pub fn set_fmu_state(&mut self, state: &fmu_state::FmuState) -> Status {
+    /// Restores `state`; `None` is a NULL or unknown handle.
+    pub fn set_fmu_state(&mut self, state: Option<&fmu_state::FmuState>) -> Status {
+        let Some(state) = state else {
+            self.log_error(&format!(
+                "{}: FMUstate is NULL or not a state of this FMU",
+                func::SET_FMU_STATE.name
+            ));
+            return Status::Error;
+        };
         self.run(&func::SET_FMU_STATE, |c| {
             state.check_fits(c)?;
             *c = state.core.clone();
@@ -519,27 +527,84 @@ impl Instance {
         })
     }
 
-    pub fn check_call(&self, f: &Func) -> Status {
-        self.log_call(f);
-        match self.check(f) {
+    /// Whether the importer may free a state now (the handle itself is the FFI layer's).
+    pub fn free_fmu_state(&self) -> Status {
+        self.log_call(&func::FREE_FMU_STATE);
+        match self.check(&func::FREE_FMU_STATE) {
             Ok(()) => Status::Ok,
             Err(s) => s,
         }
     }
 
-    pub fn serialize_state(&self, state: &fmu_state::FmuState) -> Vec<u8> {
-        fmu_state::serialize(&state.core)
-    }
-
-    pub fn deserialize_state(&mut self, bytes: &[u8]) -> Result<Box<fmu_state::FmuState>, Status> {
-        self.log_call(&func::DESERIALIZE_FMU_STATE);
-        self.check(&func::DESERIALIZE_FMU_STATE)?;
-        match fmu_state::deserialize(bytes, self.system(), self.core.fmu_type()) {
-            Ok(core) => Ok(Box::new(fmu_state::FmuState::new(core))),
-            Err(why) => {
-                self.log_error(&format!("fmi2DeSerializeFMUstate: {why}"));
+    /// The state's serialized form, after the checks of `f`; `None` is a NULL or unknown handle.
+    fn serialized(&self, f: &Func, state: Option<&fmu_state::FmuState>) -> Result<Vec<u8>, Status> {
+        self.log_call(f);
+        self.check(f)?;
+        match state {
+            Some(st) => Ok(fmu_state::serialize(&st.core)),
+            None => {
+                self.log_error(&format!(
+                    "{}: FMUstate is NULL or not a state of this FMU",
+                    f.name
+                ));
                 Err(Status::Error)
             }
+        }
+    }
+
+    pub fn serialized_fmu_state_size(
+        &self,
+        state: Option<&fmu_state::FmuState>,
+    ) -> Result<usize, Status> {
+        self.serialized(&func::SERIALIZED_FMU_STATE_SIZE, state)
+            .map(|b| b.len())
+    }
+
+    /// Writes the serialized `state` into `out`, which must be large enough.
+    pub fn serialize_fmu_state(
+        &self,
+        state: Option<&fmu_state::FmuState>,
+        out: &mut [u8],
+    ) -> Status {
+        let bytes = match self.serialized(&func::SERIALIZE_FMU_STATE, state) {
+            Ok(b) => b,
+            Err(s) => return s,
+        };
+        let Some(dest) = out.get_mut(..bytes.len()) else {
+            self.log_error(&format!(
+                "{}: buffer of {} bytes is too small, {} needed (see {})",
+                func::SERIALIZE_FMU_STATE.name,
+                out.len(),
+                bytes.len(),
+                func::SERIALIZED_FMU_STATE_SIZE.name
+            ));
+            return Status::Error;
+        };
+        dest.copy_from_slice(&bytes);
+        Status::Ok
+    }
+
+    /// Reads a serialized state into `into` (the importer's existing state object) or, with
+    /// `None`, into a new one that is returned.
+    pub fn deserialize_fmu_state(
+        &mut self,
+        bytes: &[u8],
+        into: Option<&mut fmu_state::FmuState>,
+    ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
+        let f = &func::DESERIALIZE_FMU_STATE;
+        self.log_call(f);
+        self.check(f)?;
+        let core =
+            fmu_state::deserialize(bytes, self.system(), self.core.fmu_type()).map_err(|why| {
+                self.log_error(&format!("{}: {why}", f.name));
+                Status::Error
+            })?;
+        match into {
+            Some(s) => {
+                s.core = core;
+                Ok(None)
+            }
+            None => Ok(Some(Box::new(fmu_state::FmuState::new(core)))),
         }
     }
 

@@ -3,12 +3,15 @@
 
 use std::ffi::CString;
 
-pub use motion_stage::fmi2::recorder::LogRecorder;
+pub mod ffi;
+pub mod recorder;
+
+pub use ffi::*;
 pub use motion_stage::fmi2::types::*;
-pub use motion_stage::fmi2::*;
 pub use motion_stage::instance::model_description::guid;
 pub use motion_stage::instance::variables::*;
 pub use motion_stage::model::System;
+pub use recorder::LogRecorder;
 
 pub const OK: fmi2Status = fmi2OK;
 pub const ERR: fmi2Status = fmi2Error;

@@ -1,10 +1,10 @@
-//! A logger that records messages, for Rust importers of the C interface (tests, benchmarks).
+//! A logger that records messages, for the Rust tests and benchmarks that import the C interface.
 
 use std::ffi::CStr;
 use std::ptr;
 use std::sync::Mutex;
 
-use super::types::*;
+use motion_stage::fmi2::types::*;
 
 /// One log call as the importer saw it.
 #[derive(Clone, Debug, PartialEq)]
@@ -102,4 +102,29 @@ pub fn silent_callbacks() -> fmi2CallbackFunctions {
         stepFinished: None,
         componentEnvironment: ptr::null_mut(),
     }
+}
+
+/// A logger with a fixed argument list, for importers written in stable Rust (which cannot
+/// define variadic functions). It receives the format string, which this FMU always passes with
+/// no further arguments and with `%` escaped as `%%`.
+pub type FixedLogger =
+    extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+/// `logger` as the variadic `fmi2CallbackLogger`. Sound for callers that, like this FMU, pass
+/// no variadic arguments: on the supported C ABIs the fixed arguments are passed identically.
+pub fn variadic_logger(logger: FixedLogger) -> fmi2CallbackLogger {
+    // SAFETY: same fixed parameters; the callee never reads variadic arguments (see above).
+    Some(unsafe {
+        std::mem::transmute::<
+            FixedLogger,
+            unsafe extern "C" fn(
+                fmi2ComponentEnvironment,
+                fmi2String,
+                fmi2Status,
+                fmi2String,
+                fmi2String,
+                ...
+            ),
+        >(logger)
+    })
 }
