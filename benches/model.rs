@@ -1,9 +1,8 @@
-//! Speed of the hot paths: one right-hand side and one analytic Jacobian of System beta, and a
-//! 200 x 200 k_p-k_d stability map of beta (targets: 50 ns, 200 ns, 0.5 s on 2 cores).
+//! Speed of the hot paths: one right-hand side and one analytic Jacobian of System beta (the
+//! stability map's benchmark is study/benches/maps.rs).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use motion_stage::analysis::{stability_map, Axis, Spacing};
-use motion_stage::model::{Beta, Options, Params, System};
+use motion_stage::model::{Beta, Options, Params};
 use motion_stage::ode::OdeSystem;
 use nalgebra::SVector;
 use std::time::Duration;
@@ -26,19 +25,5 @@ fn model(c: &mut Criterion) {
     g.finish();
 }
 
-fn map(c: &mut Criterion) {
-    let p = Params::default();
-    let x = Axis::new("k_p", 1e3, 1e7, 200, Spacing::Log).unwrap();
-    let y = Axis::new("k_d", 1.0, 1e4, 200, Spacing::Log).unwrap();
-    let mut g = c.benchmark_group("map");
-    g.sample_size(10)
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3));
-    g.bench_function("beta_kp_kd_200x200", |b| {
-        b.iter(|| stability_map(System::Beta, black_box(&p), &x, &y))
-    });
-    g.finish();
-}
-
-criterion_group!(benches, model, map);
+criterion_group!(benches, model);
 criterion_main!(benches);

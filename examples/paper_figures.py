@@ -2,7 +2,7 @@
 """Regenerates the figures of the paper's Results section into docs/figures/*.png.
 
 Stability maps and root loci come from the Rust analysis (CSV files written by
-``cargo run --release --example paper_maps``); time histories and phase portraits come from the
+``cargo run --release -p study --example paper_maps``); time histories and phase portraits come from the
 FMUs (target/fmu/*.fmu) run through FMPy. Usually started by scripts/figures.sh.
 
     python examples/paper_figures.py --maps target/paper_maps --fmu-dir target/fmu --out docs/figures
@@ -44,7 +44,7 @@ def label(name: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# CSV maps from examples/paper_maps.rs
+# CSV maps from study/examples/paper_maps.rs
 # ---------------------------------------------------------------------------------------------
 
 def read_family(path: str):

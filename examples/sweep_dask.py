@@ -3,7 +3,7 @@
 
 Runs one FMU simulation per grid cell with FMPy on a ``dask.distributed`` cluster: a LocalCluster
 by default, or the cluster whose scheduler address is given with ``--scheduler``. Writes the same
-CSV as the native sweep (``cargo run --release --example sweep``): ``<a>,<b>,amplitude,lambda_max``,
+CSV as the native sweep (``cargo run --release -p study --example sweep``): ``<a>,<b>,amplitude,lambda_max``,
 ``b`` varying fastest, amplitude = peak-to-peak of the tracking error e [m] over the final window
 (``inf`` when the run diverged), lambda_max [1/s] from the FMU's calculated parameter.
 

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every figure of the paper's Results section into docs/figures/*.png:
 # the FMUs (fmu-build), the stability maps, root loci and numerical-validation sweeps through the
-# Rust API (examples/paper_maps.rs; the validation maps run each cell until its verdict is
+# Rust API (study/examples/paper_maps.rs; the validation maps run each cell until its verdict is
 # certain), then the plots and the FMU time histories with FMPy (examples/paper_figures.py), which
 # also writes the measured numbers into the generated sections of docs/FIGURES.md and
 # README.md. About 8-10 minutes on 2 idle cores.
@@ -26,8 +26,8 @@ for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
 
-step "stability maps, root loci, numerical-validation sweeps (examples/paper_maps.rs)"
-cargo run --release --example paper_maps -- --out "$MAPS" --grid "$GRID" --sim-grid "$SIM_GRID"
+step "stability maps, root loci, numerical-validation sweeps (study/examples/paper_maps.rs)"
+cargo run --release -p study --example paper_maps -- --out "$MAPS" --grid "$GRID" --sim-grid "$SIM_GRID"
 
 step "Python environment (.venv from tests/python/requirements.txt)"
 source scripts/venv.sh

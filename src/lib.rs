@@ -16,4 +16,3 @@ pub mod instance;
 pub mod model;
 pub mod ode;
 pub mod solver;
-pub mod sweep;

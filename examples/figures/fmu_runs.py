@@ -173,7 +173,7 @@ class FmuRunner:
         return Run(t=t[:row], values=values, ok=ok, lambda_max=lam, message=message, params=dict(params))
 
 
-# The rule of the native verdict sweep (src/sweep.rs, `VerdictSettings::default()` and `Judge`);
+# The rule of the native verdict sweep (study/src/sweep.rs, `VerdictSettings::default()` and `Judge`);
 # tests/python/test_sweep_dask.py checks that both give the same verdicts.
 VERDICT_DEFAULTS = dict(window=0.25, sample_dt=1e-4, rtol=1e-6, max_step=1e-3, settle_ratio=1e-3, t_ref=0.5,
                         span=0.25, sustain_rate=0.05, t_sustain=0.5, divergence_limit=1.0)
@@ -229,7 +229,7 @@ def peak_to_peak(x: np.ndarray) -> float:
 
 def measure(run: Run, t_end: float, window: float) -> tuple[float, float]:
     """Peak-to-peak of e over [t_end - window, t_end] and over the window before, as the native
-    sweep (src/sweep.rs) defines them; infinite when the run did not finish."""
+    sweep (study/src/sweep.rs) defines them; infinite when the run did not finish."""
     if not run.ok:
         return float("inf"), float("nan")
     t, e = run.t, run["e"]

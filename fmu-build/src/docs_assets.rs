@@ -6,8 +6,8 @@
 
 use motion_stage::model::{Params, System};
 use motion_stage::solver::Method;
-use motion_stage::sweep::simulate;
 use std::fmt::Write;
+use study::sweep::simulate;
 
 /// Hand-drawn schematic of System alpha (`beta = false`) or System beta (`beta = true`): table,
 /// bearing, isolator spring and damper (beta), friction interface, actuator force.

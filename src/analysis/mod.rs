@@ -8,16 +8,11 @@
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 use std::fmt;
 
-pub mod cli;
 pub mod eigen;
-pub mod maps;
 pub mod nondim;
 pub mod routh;
 
 pub use eigen::Spectrum;
-pub use maps::{
-    root_locus, stability_map, Axis, LocusPoint, MapError, ParamName, Spacing, StabilityMap,
-};
 pub use nondim::{nondimensional_jacobian, omega_n, paper_jacobian};
 pub use routh::{extreme_sigma_margin, routh_coefficients, RouthCoefficients};
 

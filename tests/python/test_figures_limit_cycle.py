@@ -1,6 +1,6 @@
 """The limit-cycle comparison of the Results section through the FMUs (FMPy): at k_p = 6.5e5,
 k_i = 1e6, k_d = 20 both systems oscillate, and beta's tracking-error amplitude is clearly smaller
-than alpha's. The amplitudes agree with the native simulation (examples/sweep.rs --measure), and
+than alpha's. The amplitudes agree with the native simulation (study/examples/sweep.rs --measure), and
 the default gains settle in both (the figures' reference case)."""
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def runs():
 
 def native(system, params):
     sets = [x for k, v in params.items() for x in ("--set", f"{k}={v}")]
-    res = subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "sweep", "--",
+    res = subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "study", "--example", "sweep", "--",
                           "--system", system, *sets, "--t-end", str(T_END), "--window", str(WINDOW),
                           "--measure"], cwd=REPO, check=True, capture_output=True, text=True)
     return json.loads(res.stdout)

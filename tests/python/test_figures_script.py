@@ -24,7 +24,7 @@ def test_every_figure_is_written(tmp_path):
         if not (FMU_DIR / name).is_file():
             pytest.fail(f"{FMU_DIR / name} is missing: build it with `cargo run --release -p fmu-build`")
     maps, out = tmp_path / "maps", tmp_path / "figures"
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "paper_maps", "--",
+    subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "study", "--example", "paper_maps", "--",
                     "--out", str(maps), "--grid", "24", "--sim-grid", "6"],
                    cwd=REPO, check=True)
     csvs = sorted(p.name for p in maps.iterdir())

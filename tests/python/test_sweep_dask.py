@@ -1,5 +1,5 @@
 """The Dask sweep (examples/sweep_dask.py: FMU + FMPy on a dask.distributed LocalCluster) and the
-native sweep (examples/sweep.rs: Rust API + rayon) write the same CSV for the same grid, with a
+native sweep (study/examples/sweep.rs: Rust API + rayon) write the same CSV for the same grid, with a
 fixed horizon and until the verdict is certain (the same rule on both sides)."""
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def both(tmp_path_factory):
         pytest.fail(f"{fmu} is missing: build it with `cargo run --release -p fmu-build`")
     d = tmp_path_factory.mktemp("sweeps")
     native, dask = d / "native.csv", d / "dask.csv"
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "sweep", "--",
+    subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "study", "--example", "sweep", "--",
                     "--system", "beta", *GRID, *RUN, "--out", str(native)], cwd=REPO, check=True)
     subprocess.run([sys.executable, str(REPO / "examples" / "sweep_dask.py"), "--system", "beta",
                     *GRID, *RUN, "--fmu", str(fmu), "--workers", "2", "--out", str(dask)],
@@ -81,7 +81,7 @@ def both_until_certain(tmp_path_factory):
         pytest.fail(f"{fmu} is missing: build it with `cargo run --release -p fmu-build`")
     d = tmp_path_factory.mktemp("verdicts")
     native, dask = d / "native.csv", d / "dask.csv"
-    subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "sweep", "--",
+    subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "study", "--example", "sweep", "--",
                     "--system", "beta", "--until-certain", *GRID, "--out", str(native)], cwd=REPO, check=True)
     subprocess.run([sys.executable, str(REPO / "examples" / "sweep_dask.py"), "--system", "beta",
                     "--until-certain", *GRID, "--fmu", str(fmu), "--workers", "2", "--no-progress",

@@ -1,4 +1,4 @@
-"""The native sweep's measurement (src/sweep.rs through `cargo run --example sweep -- --measure`)
+"""The native sweep's measurement (study/src/sweep.rs through `cargo run -p study --example sweep -- --measure`)
 against the independent SciPy implementation of the paper's equations (reference.py): the same
 peak-to-peak tracking error over the final window, for settling, limit-cycle and stick-slip cases."""
 
@@ -27,7 +27,7 @@ CASES = [
 
 def native(system, params):
     sets = [x for k, v in params.items() for x in ("--set", f"{k}={v}")]
-    out = subprocess.run(["cargo", "run", "--quiet", "--release", "--example", "sweep", "--",
+    out = subprocess.run(["cargo", "run", "--quiet", "--release", "-p", "study", "--example", "sweep", "--",
                           "--system", system, *sets, "--t-end", str(T_END), "--window", str(WINDOW),
                           "--sample-dt", str(DT), "--rtol", "1e-8", "--measure"],
                          cwd=REPO, check=True, capture_output=True, text=True)
@@ -54,6 +54,6 @@ def test_measured_amplitude_matches_scipy(system, params):
     # start give the same final-window amplitudes, settling or oscillating.
     assert math.isclose(m["amplitude"], last, rel_tol=0.01, abs_tol=1e-10), (m, last)
     assert math.isclose(m["previous_amplitude"], prev, rel_tol=0.01, abs_tol=1e-10), (m, prev)
-    # The same verdict rule (src/sweep.rs, SimSettings::default) applied to SciPy's amplitudes.
+    # The same verdict rule (study/src/sweep.rs, SimSettings::default) applied to SciPy's amplitudes.
     want = "decays" if last <= 1e-9 or last < 0.5 * prev else ("grows" if last > 1.5 * prev else "persists")
     assert m["verdict"] == want, (m, last, prev)

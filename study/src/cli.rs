@@ -13,9 +13,9 @@ use serde::Serialize;
 use std::fmt;
 use std::io::Write;
 
-use super::maps::{root_locus, stability_map, Axis, MapError, ParamName, Spacing, StabilityMap};
-use super::{linear_stability, AnalysisError, Stability};
-use crate::model::{ParamError, Params, System};
+use crate::maps::{root_locus, stability_map, Axis, MapError, ParamName, Spacing, StabilityMap};
+use motion_stage::analysis::{linear_stability, AnalysisError, Stability};
+use motion_stage::model::{ParamError, Params, System};
 
 pub const USAGE: &str = "usage: stability [--system alpha|beta] [--set NAME=VALUE]... [--json] \
 [--map NAME:LO:HI:N[:lin|log]]... [--out FILE]";

@@ -1,13 +1,14 @@
 //! The `stability` example's interface: argument parsing, JSON, CSV, one-line errors with exit
 //! status 2, and one run of the real example through cargo.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use common::{paper_matrix, reference_eigenvalues, spectrum_distance};
-use motion_stage::analysis::cli::{params_from, parse_args, run, CliError};
-use motion_stage::analysis::{ParamName, Spacing};
 use motion_stage::model::{Params, System};
 use nalgebra::Complex;
+use study::cli::{params_from, parse_args, run, CliError};
+use study::maps::{ParamName, Spacing};
 
 fn run_to_string(args: &[&str]) -> Result<String, CliError> {
     let a = parse_args(args)?;

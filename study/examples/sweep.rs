@@ -3,14 +3,14 @@
 //! the final window).
 //!
 //! ```text
-//! cargo run --release --example sweep -- --system beta \
+//! cargo run --release -p study --example sweep -- --system beta \
 //!     --map k_i:1e4:1e7:40:log --map k_p:1e3:1e6:40:log --set k_d=200 \
 //!     --t-end 4 --window 0.5 --threads 2 --out map.csv
-//! cargo run --release --example sweep -- --system beta --set k_p=6.5e5 --set k_d=20 --measure
-//! cargo run --release --example sweep -- --scaling 100   # 100x100 beta map on 1 and 2 threads
-//! cargo run --release --example sweep -- --system beta --until-certain \
+//! cargo run --release -p study --example sweep -- --system beta --set k_p=6.5e5 --set k_d=20 --measure
+//! cargo run --release -p study --example sweep -- --scaling 100   # 100x100 beta map on 1 and 2 threads
+//! cargo run --release -p study --example sweep -- --system beta --until-certain \
 //!     --map k_i:1e4:1e7:200:log --map k_p:1e3:1e6:200:log --set k_d=200 --out verdicts.csv
-//! cargo run --release --example sweep -- --verdict-bench 200   # that map timed on 2 threads
+//! cargo run --release -p study --example sweep -- --verdict-bench 200   # that map timed on 2 threads
 //! ```
 //!
 //! `--until-certain` runs each cell until its verdict is certain (`sweep::decide`, no fixed
@@ -19,12 +19,12 @@
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
 use motion_stage::solver::Method;
-use motion_stage::sweep::{
+use std::process::exit;
+use std::time::Instant;
+use study::sweep::{
     agreement, measure, sweep, sweep_verdicts, write_csv, write_verdict_csv, Axis, SimSettings,
     Verdict, VerdictSettings,
 };
-use std::process::exit;
-use std::time::Instant;
 
 fn fail(msg: &str) -> ! {
     eprintln!("sweep: {msg}");

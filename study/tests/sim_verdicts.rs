@@ -7,8 +7,8 @@
 
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
-use motion_stage::sweep::{measure, simulate, Measurement, SimSettings, Verdict};
 use std::fmt::Write as _;
+use study::sweep::{measure, simulate, Measurement, SimSettings, Verdict};
 
 /// What NOTES.md says about one system in one case.
 #[derive(Clone, Copy, PartialEq, Debug)]

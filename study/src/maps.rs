@@ -9,8 +9,8 @@ use nalgebra::Complex;
 use rayon::prelude::*;
 use std::fmt;
 
-use super::{equilibrium_spectrum, linear_stability, AnalysisError, Stability};
-use crate::model::{Params, System, PARAM_BOUNDS};
+use motion_stage::analysis::{equilibrium_spectrum, linear_stability, AnalysisError, Stability};
+use motion_stage::model::{Params, System, PARAM_BOUNDS};
 
 /// The scaling factors of the paper's parameter study.
 pub const SCALE_NAMES: [&str; 4] = ["mu_k", "mu_c", "mu_t", "mu_b"];

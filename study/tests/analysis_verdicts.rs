@@ -1,15 +1,16 @@
 //! The verdicts that the paper's text states (NOTES.md table, v_r = 10 mm/s), the rigid-isolator
 //! limit, parameter validation, and the missing equilibrium at v_r = 0.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use common::spectrum_distance;
 use motion_stage::analysis::{
-    alpha_equilibrium, beta_equilibrium, equilibrium_jacobian, linear_stability, stability_map,
-    AnalysisError, Axis, Spacing,
+    alpha_equilibrium, beta_equilibrium, equilibrium_jacobian, linear_stability, AnalysisError,
 };
 use motion_stage::model::{Params, System};
 use nalgebra::Complex;
+use study::maps::{stability_map, Axis, Spacing};
 
 fn with(changes: &[(&str, f64)]) -> Params {
     let mut p = Params::default();

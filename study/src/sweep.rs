@@ -15,9 +15,9 @@ use rayon::prelude::*;
 use std::fmt;
 use std::io::{self, Write};
 
-use crate::analysis::linear_stability;
-use crate::model::{Alpha, Beta, Options, Params, StageModel, System};
-use crate::solver::{Integrator, Method, Settings, SolverError};
+use motion_stage::analysis::linear_stability;
+use motion_stage::model::{Alpha, Beta, Options, Params, StageModel, System};
+use motion_stage::solver::{Integrator, Method, Settings, SolverError};
 
 /// How long to simulate and how to judge what is left.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -109,7 +109,7 @@ pub struct History {
 /// Why a simulation could not run at all (an invalid parameter set).
 #[derive(Clone, Debug, PartialEq)]
 pub enum SweepError {
-    Params(crate::model::ParamError),
+    Params(motion_stage::model::ParamError),
     Axis(String),
     Settings(String),
 }

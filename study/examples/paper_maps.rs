@@ -2,26 +2,26 @@
 //! for `examples/paper_figures.py`:
 //!
 //! ```text
-//! cargo run --release --example paper_maps -- --out target/paper_maps [--grid 160] [--sim-grid 100]
+//! cargo run --release -p study --example paper_maps -- --out target/paper_maps [--grid 160] [--sim-grid 100]
 //! ```
 //!
 //! Each map file has a leading "family" column (the parameter that distinguishes the curves of
 //! one figure, e.g. `v_r`) followed by the two axes and `lambda_max` (NaN where no slipping
 //! equilibrium exists). The numerical-validation maps are verdict maps of
-//! [`motion_stage::sweep::sweep_verdicts`]: each cell simulated until its verdict is certain;
-//! `numval_agreement.csv` holds their [`motion_stage::sweep::agreement`] with `lambda_max`.
+//! [`study::sweep::sweep_verdicts`]: each cell simulated until its verdict is certain;
+//! `numval_agreement.csv` holds their [`study::sweep::agreement`] with `lambda_max`.
 //! `root_locus.csv` holds the eigenvalues along the locus paths and `root_locus_jacobian.csv` the
 //! Jacobians they come from (row-major), from which the figure takes each branch's mode.
 
 use motion_stage::analysis::{equilibrium_jacobian, linear_stability};
 use motion_stage::model::{Alpha, Beta, Params, StageModel, System};
-use motion_stage::sweep::{agreement, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings};
 use rayon::prelude::*;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::exit;
 use std::time::Instant;
+use study::sweep::{agreement, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings};
 
 fn fail(msg: &str) -> ! {
     eprintln!("paper_maps: {msg}");

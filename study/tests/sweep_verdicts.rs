@@ -3,7 +3,7 @@
 
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
-use motion_stage::sweep::{agreement, sweep_verdicts, Axis, Verdict, VerdictSettings};
+use study::sweep::{agreement, sweep_verdicts, Axis, Verdict, VerdictSettings};
 
 #[test]
 fn verdicts_agree_with_lambda_max_outside_the_boundary_band() {

@@ -1,14 +1,15 @@
 //! Stability maps and root loci: axes, orientation, scaling factors, NaN cells, against the
 //! paper's closed-form matrices.
 
+#[path = "../../tests/common/mod.rs"]
 mod common;
 
 use common::{paper_matrix, reference_eigenvalues};
-use motion_stage::analysis::maps::lambda_max_or_nan;
-use motion_stage::analysis::{
-    linear_stability, root_locus, stability_map, Axis, MapError, ParamName, Spacing,
-};
+use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
+use study::maps::{
+    lambda_max_or_nan, root_locus, stability_map, Axis, MapError, ParamName, Spacing,
+};
 
 #[test]
 fn axis_values_linear_and_log() {
