@@ -116,11 +116,11 @@ fn rho_f_matches_eq_coupling_term_and_its_bounds() {
         let l = LuGre::from(&p);
         let upper = 2.0 * (p.f_s - p.f_c) / p.f_s;
         for v in [1e-5, 1e-3, p.v_s / 2f64.sqrt(), p.v_r, 0.05, -0.02] {
-            // Eq. (couplingTerm), rewritten as 2 (f_S - f_C) e / (f_C + (f_S - f_C) e).
+            // Eq. (23), rewritten as 2 (f_S - f_C) e / (f_C + (f_S - f_C) e).
             let e = (-(v / p.v_s) * (v / p.v_s)).exp();
             let closed = 2.0 * (p.f_s - p.f_c) * e / (p.f_c + (p.f_s - p.f_c) * e);
             let ours = l.rho_f(v);
-            // Eq. (couplingTerm) as printed subtracts two numbers near 2: rounding ~ eps * 2.
+            // Eq. (23) as printed subtracts two numbers near 2: rounding ~ eps * 2.
             let tol = 1e-13 * closed + 8.0 * f64::EPSILON;
             assert!((ours - closed).abs() <= tol, "v={v}: {ours} vs {closed}");
             assert!(ours > 0.0 && ours <= upper * (1.0 + 1e-15), "bounds, v={v}");

@@ -1,5 +1,5 @@
-//! Routh-Hurwitz coefficients of alpha under PD (Eq. routhParam) and the sigma_0 -> infinity
-//! condition (Eq. extremeSigma), against the Jacobian and its eigenvalues.
+//! Routh-Hurwitz coefficients of alpha under PD (Eq. (32)) and the sigma_0 -> infinity
+//! condition (Eq. (33)), against the Jacobian and its eigenvalues.
 
 mod common;
 
@@ -77,7 +77,7 @@ fn routh_verdict_equals_eigenvalue_verdict_over_a_gain_grid() {
 }
 
 fn printed_extreme_sigma(p: &Params) -> f64 {
-    // Eq. (extremeSigma) as printed.
+    // Eq. (33) as printed.
     let v = p.v_r;
     let a_z = common::friction(p, v).a_z;
     let e = (-(v / p.v_s).powi(2)).exp();
@@ -135,7 +135,7 @@ fn extreme_sigma_is_the_leading_term_of_b1_b2_minus_b3() {
 #[test]
 fn printed_extreme_sigma_misses_a_factor_two() {
     // Between the printed boundary (k_d ~ 20.9) and the derived one (k_d ~ 55.9) the printed
-    // Eq. (extremeSigma) says stable, the eigenvalues say unstable.
+    // Eq. (33) says stable, the eigenvalues say unstable.
     let p = Params {
         sigma_0: 2.2e9,
         k_d: 40.0,

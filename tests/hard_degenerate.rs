@@ -23,8 +23,8 @@ fn g_ref(p: &Params, v: f64) -> f64 {
     (p.f_c + (p.f_s - p.f_c) * (-(v / p.v_s).powi(2)).exp()) / p.sigma_0
 }
 
-/// Alpha's state derivative at `(q_t, v_t, z, e_int)` for the internal ramp, from Eq. (originalSS)
-/// with NOTES.md slip 1 and Eq. (fullController), independent of `model::stage`.
+/// Alpha's state derivative at `(q_t, v_t, z, e_int)` for the internal ramp, from Eq. (8)
+/// with correction 1 of docs/MODEL.md and Eq. (14), independent of `model::stage`.
 fn alpha_rhs_ref(p: &Params, t: f64, x: [f64; 4]) -> [f64; 4] {
     let [q, v, z, ei] = x;
     let a_z = v.abs() / g_ref(p, v);
@@ -384,7 +384,7 @@ fn undamped_isolator_is_finite_and_stiff_isolator_approaches_alpha() {
         );
         assert!(err.is_none(), "{err:?}");
     }
-    // NOTES.md limit check: as k_FI and c_FI grow together, beta's slow eigenvalues approach
+    // Limit check (docs/MODEL.md): as k_FI and c_FI grow together, beta's slow eigenvalues approach
     // alpha's. The distance of alpha's dominant eigenvalue to beta's nearest must shrink.
     let p = Params::default();
     let la = analysis::linear_stability(System::Alpha, &p)

@@ -3,7 +3,7 @@
 //! The Jacobian is the model's analytic one, evaluated at the equilibrium in absolute
 //! coordinates; for a ramp reference it equals the paper's error-coordinate matrices. With
 //! `k_i = 0` the integral state is left out (3x3 and 5x5), so its zero eigenvalue does not mark
-//! every PD case as marginal (NOTES.md).
+//! every PD case as marginal (docs/MODEL.md, Linear stability analysis).
 
 use nalgebra::{Complex, DMatrix, SMatrix, SVector};
 use std::fmt;

@@ -1,5 +1,5 @@
-//! Routh-Hurwitz form of System alpha under PD control (Eq. routhParam) and its limit for
-//! `sigma_0 -> infinity` (Eq. extremeSigma).
+//! Routh-Hurwitz form of System alpha under PD control (Eq. (32)) and its limit for
+//! `sigma_0 -> infinity` (Eq. (33)).
 
 use super::AnalysisError;
 use crate::model::{LuGre, Params};
@@ -27,7 +27,7 @@ fn check(p: &Params) -> Result<(), AnalysisError> {
     Ok(())
 }
 
-/// Eq. (routhParam) at `v = v_r`, for alpha under PD (`k_i` is ignored):
+/// Eq. (32) at `v = v_r`, for alpha under PD (`k_i` is ignored):
 /// `b1 = a_z + (k_d + sigma_2 - sigma_1 rho_f v^2/v_s^2)/m_alpha`,
 /// `b2 = (k_p + k_d a_z + sigma_2 a_z - sigma_0 rho_f v^2/v_s^2)/m_alpha`,
 /// `b3 = a_z k_p/m_alpha`.
@@ -45,12 +45,12 @@ pub fn routh_coefficients(p: &Params) -> Result<RouthCoefficients, AnalysisError
     })
 }
 
-/// Leading term of `b1 b2 - b3` for `sigma_0 -> infinity` (Eq. extremeSigma); alpha under PD
+/// Leading term of `b1 b2 - b3` for `sigma_0 -> infinity` (Eq. (33)); alpha under PD
 /// is stable in that limit when it is positive:
 /// `a_z^2/m_alpha (k_d + sigma_2 - 2 |v| (f_S - f_C) exp(-(v/v_s)^2) / v_s^2)`.
 ///
-/// The printed Eq. (extremeSigma) has `a_z^2/m_alpha^2` and no factor 2 in the Stribeck term.
-/// Expanding Eq. (routhParam) with `sigma_0 rho_f v^2/v_s^2 = 2 a_z |v| (f_S - f_C) e / v_s^2`
+/// The printed Eq. (33) has `a_z^2/m_alpha^2` and no factor 2 in the Stribeck term.
+/// Expanding Eq. (32) with `sigma_0 rho_f v^2/v_s^2 = 2 a_z |v| (f_S - f_C) e / v_s^2`
 /// gives the form here; the factor 2 moves the stability boundary (default parameters,
 /// `sigma_0 = 2.2e9`: `k_d ~ 55.9` instead of `20.9`), which the eigenvalues confirm. The
 /// prefactor only scales the value. `k_p` and `sigma_1` drop out, as the paper says.

@@ -1,4 +1,4 @@
-//! The verdicts that the paper's text states (NOTES.md table, v_r = 10 mm/s), the rigid-isolator
+//! The verdicts that the paper's text states (docs/MODEL.md, "Verdicts the paper states"; v_r = 10 mm/s), the rigid-isolator
 //! limit, parameter validation, and the missing equilibrium at v_r = 0.
 
 #[path = "../../tests/common/mod.rs"]

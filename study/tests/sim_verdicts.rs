@@ -1,4 +1,4 @@
-//! The verdicts of NOTES.md (Results section) reproduced by simulating the nonlinear systems, not
+//! The verdicts the paper states (docs/MODEL.md, "Verdicts the paper states") reproduced by simulating the nonlinear systems, not
 //! only by eigenvalues: from the paper's initial state, does the oscillation of the tracking error
 //! die out, persist, or grow? Also the limit-cycle amplitudes of alpha and beta at
 //! k_p = 6.5e5, k_i = 1e6, k_d = 20 (beta's clearly smaller).
@@ -10,7 +10,7 @@ use motion_stage::model::{Params, System};
 use std::fmt::Write as _;
 use study::sweep::{measure, simulate, Measurement, SimSettings, Verdict};
 
-/// What NOTES.md says about one system in one case.
+/// What the paper says about one system in one case.
 #[derive(Clone, Copy, PartialEq, Debug)]
 enum Paper {
     Stable,
@@ -249,8 +249,8 @@ fn notes_verdicts_hold_in_simulation_and_beta_limit_cycle_is_smaller() {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# NOTES.md verdicts reproduced by simulation\n\n\
-         Written by `cargo test --test sim_verdicts` (tests/sim_verdicts.rs), which asserts every \
+        "# The paper's verdicts reproduced by simulation\n\n\
+         Written by `cargo test -p study --test sim_verdicts` (study/tests/sim_verdicts.rs), which asserts every \
          row. Each run: the nonlinear system through the crate's integrator (method {:?}, rtol {:e}), \
          from rest at the origin with r = v_r t, v_r = 10 mm/s, for {} s; amplitudes are \
          peak-to-peak of the tracking error e = q_t - r over the last {} s and the {} s before. \
@@ -281,7 +281,7 @@ fn notes_verdicts_hold_in_simulation_and_beta_limit_cycle_is_smaller() {
     );
     let _ = writeln!(
         md,
-        "## Verdicts\n\n| case | system | NOTES.md | lambda_max [1/s] | e p-p last [um] | \
+        "## Verdicts\n\n| case | system | paper | lambda_max [1/s] | e p-p last [um] | \
          e p-p before [um] | min sliding speed [mm/s] | levels of maxima | simulation | agrees |\n\
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
@@ -303,9 +303,8 @@ fn notes_verdicts_hold_in_simulation_and_beta_limit_cycle_is_smaller() {
     }
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/docs/verdicts_by_simulation.md"
+        "/../docs/verdicts_by_simulation.md"
     );
-    std::fs::create_dir_all(concat!(env!("CARGO_MANIFEST_DIR"), "/docs")).unwrap();
     std::fs::write(path, &md).unwrap();
     println!("{md}");
 
@@ -313,7 +312,7 @@ fn notes_verdicts_hold_in_simulation_and_beta_limit_cycle_is_smaller() {
     for r in &rows {
         assert!(
             r.agrees,
-            "{} / {}: NOTES.md says '{}', simulation: {} (lambda_max {}, maxima levels {:?})",
+            "{} / {}: the paper says '{}', simulation: {} (lambda_max {}, maxima levels {:?})",
             r.case,
             r.system.name(),
             r.paper.text(),
