@@ -14,7 +14,9 @@
 //! ```
 //!
 //! `--until-certain` runs each cell until its verdict is certain (`sweep::decide`, no fixed
-//! horizon) and writes `sweep::write_verdict_csv`'s columns.
+//! horizon) and writes `sweep::write_verdict_csv`'s columns. `--sample-dt`, `--rtol`,
+//! `--max-step` and `--method` apply to both modes; each mode has its own defaults
+//! (`SimSettings::default()`, `VerdictSettings::default()`).
 
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
@@ -77,15 +79,25 @@ fn main() {
             }
             "--t-end" => s.t_end = num("--t-end", args.next()),
             "--window" => s.window = num("--window", args.next()),
-            "--sample-dt" => s.sample_dt = num("--sample-dt", args.next()),
-            "--rtol" => s.rtol = num("--rtol", args.next()),
-            "--max-step" => s.max_step = num("--max-step", args.next()),
+            "--sample-dt" => {
+                s.sample_dt = num("--sample-dt", args.next());
+                vs.sample_dt = s.sample_dt;
+            }
+            "--rtol" => {
+                s.rtol = num("--rtol", args.next());
+                vs.rtol = s.rtol;
+            }
+            "--max-step" => {
+                s.max_step = num("--max-step", args.next());
+                vs.max_step = s.max_step;
+            }
             "--method" => {
                 let m = args.next().unwrap_or_default();
                 s.method = Method::ALL
                     .into_iter()
                     .find(|x| x.name() == m)
                     .unwrap_or_else(|| fail(&format!("--method auto|dopri5|implicit, got '{m}'")));
+                vs.method = s.method;
             }
             "--threads" => threads = num("--threads", args.next()) as usize,
             "--out" => out = args.next(),
@@ -157,12 +169,6 @@ fn main() {
         println!("speed-up 1 -> 2 threads: {:.2}x", times[0] / times[1]);
         return;
     }
-
-    // The verdict mode shares the integrator settings given on the command line.
-    vs.sample_dt = s.sample_dt;
-    vs.rtol = s.rtol;
-    vs.max_step = s.max_step;
-    vs.method = s.method;
 
     if let Some(n) = verdict_bench {
         let a = Axis::log("k_i", 1e4, 1e7, n);

@@ -116,9 +116,12 @@ def main(argv=None):
     ap.add_argument("--set", dest="sets", action="append", default=[], help="name=value")
     ap.add_argument("--t-end", type=float, default=DEFAULTS["t_end"])
     ap.add_argument("--window", type=float, default=DEFAULTS["window"])
-    ap.add_argument("--sample-dt", type=float, default=DEFAULTS["sample_dt"])
-    ap.add_argument("--rtol", type=float, default=DEFAULTS["rtol"])
-    ap.add_argument("--max-step", type=float, default=DEFAULTS["max_step"])
+    ap.add_argument("--sample-dt", type=float, default=None, help=f"default: the mode's ({DEFAULTS['sample_dt']:g} "
+                    f"with a fixed horizon, {fmu_runs.VERDICT_DEFAULTS['sample_dt']:g} until certain)")
+    ap.add_argument("--rtol", type=float, default=None, help=f"default: the mode's ({DEFAULTS['rtol']:g} "
+                    f"with a fixed horizon, {fmu_runs.VERDICT_DEFAULTS['rtol']:g} until certain)")
+    ap.add_argument("--max-step", type=float, default=None, help=f"default: the mode's ({DEFAULTS['max_step']:g} "
+                    f"with a fixed horizon, {fmu_runs.VERDICT_DEFAULTS['max_step']:g} until certain)")
     ap.add_argument("--fmu", help="FMU file (default target/fmu/MotionStage<System>.fmu)")
     ap.add_argument("--scheduler", help="address of a running Dask scheduler (default: a LocalCluster)")
     ap.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: cores)")
@@ -128,6 +131,10 @@ def main(argv=None):
                     help="run each cell until its verdict is certain (no fixed horizon)")
     ap.add_argument("--verdict-window", type=float, default=fmu_runs.VERDICT_DEFAULTS["window"])
     args = ap.parse_args(argv)
+    mode_defaults = fmu_runs.VERDICT_DEFAULTS if args.until_certain else DEFAULTS
+    for key in ("sample_dt", "rtol", "max_step"):
+        if getattr(args, key) is None:
+            setattr(args, key, mode_defaults[key])
     if len(args.maps) != 2:
         ap.error("give exactly two --map axes")
     if not (0 < args.sample_dt <= args.window and 2 * args.window <= args.t_end):

@@ -313,11 +313,13 @@ pub fn simulate(
 pub struct VerdictSettings {
     /// Length of one measurement window [s]; the peak-to-peak of `e` is taken per window.
     pub window: f64,
-    /// Sampling interval inside the windows [s].
+    /// Sampling interval inside the windows [s]; the peak between samples is interpolated
+    /// (`vertex`), so 12 samples per period suffice.
     pub sample_dt: f64,
     pub method: Method,
     pub rtol: f64,
-    /// Largest internal step of the integrator [s].
+    /// Largest internal step of the integrator [s]: samples come from the dense output, so this
+    /// only keeps single steps short against the fastest oscillations' periods.
     pub max_step: f64,
     /// Settled: a window's peak-to-peak is below this fraction of the first window's.
     pub settle_ratio: f64,
@@ -342,10 +344,10 @@ impl Default for VerdictSettings {
     fn default() -> Self {
         let mut s = Self {
             window: 0.25,
-            sample_dt: 1e-4,
+            sample_dt: 5e-4,
             method: Method::Auto,
             rtol: 1e-6,
-            max_step: 1e-3,
+            max_step: 1e-2,
             settle_ratio: 1e-3,
             t_ref: 0.5,
             span: 0.25,
@@ -509,14 +511,16 @@ fn decide_stage<const N: usize, S: StageModel<N>>(stage: &S, s: &VerdictSettings
     let mut integ = Integrator::new(settings, 0.0, SVector::<f64, N>::zeros());
     let per_window = (s.window / s.sample_dt).round() as usize;
     let mut judge = Judge::new(*s);
-    let e0 = errors(stage, 0.0, &integ.state())[0];
+    let e0 = stage.outputs(0.0, &integ.state()).e;
     let (mut lo, mut hi) = (e0, e0);
+    // The two samples before the newest one, for the extremum between them.
+    let (mut before, mut last) = (f64::NAN, e0);
     for window in 0usize.. {
         let t0 = window as f64 * s.window;
         for k in 1..=per_window {
             let t = t0 + k as f64 * s.window / per_window as f64;
             let e = match integ.integrate_to(stage, t) {
-                Ok(()) => errors(stage, t, &integ.state())[0],
+                Ok(()) => stage.outputs(t, &integ.state()).e,
                 Err(_) => f64::NAN,
             };
             if e.is_nan() || e.abs() > s.divergence_limit {
@@ -524,20 +528,31 @@ fn decide_stage<const N: usize, S: StageModel<N>>(stage: &S, s: &VerdictSettings
                 judge.decide(t, Verdict::Grows, true);
                 break;
             }
-            lo = lo.min(e);
-            hi = hi.max(e);
+            let peak = vertex(before, last, e);
+            lo = lo.min(e).min(peak);
+            hi = hi.max(e).max(peak);
+            (before, last) = (last, e);
         }
         if judge.decision.is_some() || judge.window_done(t0 + s.window, hi - lo) {
             break;
         }
         // The next window starts at this one's last sample.
-        (lo, hi) = (judge_last(&integ, stage), judge_last(&integ, stage));
+        (lo, hi) = (last, last);
     }
     judge.decision.unwrap_or_else(|| unreachable!())
 }
 
-fn judge_last<const N: usize, S: StageModel<N>>(integ: &Integrator<N>, stage: &S) -> f64 {
-    errors(stage, integ.t(), &integ.state())[0]
+/// The extremum of the parabola through three equally spaced samples when the middle one is a
+/// local extremum, else the middle sample: the peak between samples, so that a window's
+/// peak-to-peak is nearly exact at a few samples per period (a sine sampled 12 times per period
+/// loses 3.4 % of its amplitude at worst, the vertex 0.17 %). Where the samples are not from a
+/// smooth curve the vertex moves at most a quarter of the larger sample-to-sample change.
+fn vertex(e0: f64, e1: f64, e2: f64) -> f64 {
+    if (e1 - e0) * (e2 - e1) < 0.0 {
+        e1 - (e2 - e0) * (e2 - e0) / (8.0 * (e0 - 2.0 * e1 + e2))
+    } else {
+        e1
+    }
 }
 
 /// One cell of a verdict map.
@@ -837,6 +852,32 @@ mod tests {
         let d = judge(|t| 1e-9 * (5.0 * t).exp());
         assert_eq!(d.verdict, Verdict::Grows, "{d:?}");
         assert!((d.t_decided - first).abs() < 1e-9, "{d:?}");
+    }
+
+    #[test]
+    fn vertex_recovers_the_peak_between_samples() {
+        // A unit sine sampled 12 times per period at phases that miss the peaks by up to half a
+        // sample: the samples lose up to 3.4 % of the peak, the vertex at most 0.2 %.
+        let th = std::f64::consts::TAU / 12.0;
+        for k in 0..=20 {
+            let ph = (k as f64 / 20.0 - 0.5) * th;
+            let [a, b, c] = [ph - th, ph, ph + th].map(f64::cos);
+            let raw_err = 1.0 - b;
+            let err = (1.0 - vertex(a, b, c)).abs();
+            assert!(
+                err <= 2e-3 && err <= raw_err.max(1e-15),
+                "phase {ph}: {err} vs {raw_err}"
+            );
+            // Minima likewise.
+            assert!((vertex(-a, -b, -c) + 1.0).abs() <= 2e-3);
+        }
+        // Not an extremum (monotone or flat samples): the middle sample.
+        assert_eq!(vertex(0.0, 1.0, 2.0), 1.0);
+        assert_eq!(vertex(0.0, 0.0, 1.0), 0.0);
+        assert_eq!(vertex(f64::NAN, 1.0, 0.0), 1.0);
+        // A kink (no smooth curve): the vertex moves at most a quarter of the larger change.
+        let v = vertex(0.0, 1.0, 0.9);
+        assert!(v > 1.0 && v - 1.0 <= 0.25 * 1.0, "{v}");
     }
 
     #[test]

@@ -93,8 +93,9 @@ class FmuRunner:
         per_window = round(s["window"] / s["sample_dt"])
         dt = s["window"] / per_window
         judge = Judge(s)
-        e = fmu.getReal(ref)[0]
+        e = last = fmu.getReal(ref)[0]
         lo = hi = e
+        before = float("nan")
         step = 0
         while True:
             for _ in range(per_window):
@@ -108,7 +109,9 @@ class FmuRunner:
                     return dict(verdict="grows", certain=True, t_decided=step * dt,
                                 start_amplitude=judge.amps[0] if judge.amps else float("nan"),
                                 amplitude=float("inf"), lambda_max=lam)
-                lo, hi = min(lo, e), max(hi, e)
+                peak = vertex(before, last, e)
+                lo, hi = min(lo, e, peak), max(hi, e, peak)
+                before, last = last, e
             got = judge.window_done(step * dt, hi - lo)
             if got is not None:
                 return dict(verdict=got[0], certain=got[1], t_decided=step * dt, start_amplitude=judge.amps[0],
@@ -175,8 +178,16 @@ class FmuRunner:
 
 # The rule of the native verdict sweep (src/sweep.rs, `VerdictSettings::default()` and `Judge`);
 # tests/python/test_sweep_dask.py checks that both give the same verdicts.
-VERDICT_DEFAULTS = dict(window=0.25, sample_dt=1e-4, rtol=1e-6, max_step=1e-3, settle_ratio=1e-3, t_ref=0.5,
+VERDICT_DEFAULTS = dict(window=0.25, sample_dt=5e-4, rtol=1e-6, max_step=1e-2, settle_ratio=1e-3, t_ref=0.5,
                         span=0.25, sustain_rate=0.05, t_sustain=0.5, divergence_limit=1.0)
+
+
+def vertex(e0: float, e1: float, e2: float) -> float:
+    """Extremum of the parabola through three equally spaced samples when the middle one is a
+    local extremum, else the middle sample (src/sweep.rs, `vertex`)."""
+    if (e1 - e0) * (e2 - e1) < 0.0:
+        return e1 - (e2 - e0) * (e2 - e0) / (8.0 * (e0 - 2.0 * e1 + e2))
+    return e1
 
 
 def verdict_horizon(s: dict) -> float:
