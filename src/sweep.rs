@@ -857,9 +857,10 @@ mod tests {
     #[test]
     fn vertex_recovers_the_peak_between_samples() {
         // A unit sine sampled 12 times per period at phases that miss the peaks by up to half a
-        // sample: the samples lose up to 3.4 % of the peak, the vertex at most 0.2 %.
+        // sample: the samples lose up to 3.4 % of the peak, the vertex at most 0.2 %. (At exactly
+        // half a sample two samples tie and neither is a strict extremum: left out.)
         let th = std::f64::consts::TAU / 12.0;
-        for k in 0..=20 {
+        for k in 1..20 {
             let ph = (k as f64 / 20.0 - 0.5) * th;
             let [a, b, c] = [ph - th, ph, ph + th].map(f64::cos);
             let raw_err = 1.0 - b;
