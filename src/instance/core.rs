@@ -5,13 +5,10 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::linearization::{output_slopes, NO};
-use super::variables::{self, Causality, Kind, Slot, Variability, Variable};
+use super::variables::{self, Causality, EnumType, Kind, Slot, Variability, Variable};
 use super::{FmiState, FmuType};
 use crate::analysis;
-use crate::model::{
-    Inputs, Options, Params, ReferenceSource, Stage, StageModel, System, PARAM_BOUNDS,
-};
+use crate::model::{Inputs, Options, Params, Stage, StageModel, System};
 use crate::ode::OdeSystem;
 use crate::solver::{Integrator, Method, Settings};
 
@@ -155,10 +152,6 @@ where
         }
     }
 
-    fn ref_in_use_is_external(&self) -> bool {
-        self.stage.options.reference_source == ReferenceSource::External
-    }
-
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
         let mut outputs = None;
         let mut derivs = None;
@@ -177,7 +170,7 @@ where
                 return Err(Self::kind_error(v, "Real"));
             }
             out[k] = match v.slot {
-                Slot::Param => self.stage.params.get(v.name).unwrap_or(f64::NAN),
+                Slot::Param(id) => self.stage.params.value(id),
                 Slot::RelTol => self.rel_tol,
                 Slot::MaxStep => self.max_step,
                 Slot::Input(i) => self.inputs.to_array()[i],
@@ -188,7 +181,7 @@ where
                 }
                 Slot::Output(o) => {
                     let y = *outputs.get_or_insert_with(|| self.stage.outputs(self.time, &self.x));
-                    output_value(&y, o.index())
+                    y.get(o)
                 }
                 Slot::LambdaMax => self.stability().0,
                 _ => return Err(Self::kind_error(v, "Real")),
@@ -219,15 +212,22 @@ where
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Rejected> {
         for (k, &vr) in vrs.iter().enumerate() {
             let v = self.lookup(vr)?;
-            out[k] = match v.slot {
-                Slot::ReferenceSource => {
-                    variables::reference_source_value(self.stage.options.reference_source)
-                }
-                Slot::Solver => variables::method_value(self.method),
-                _ => return Err(Self::kind_error(v, "Integer")),
+            out[k] = match v.option_type() {
+                Some(e) => self.option_value(e),
+                None => return Err(Self::kind_error(v, "Integer")),
             };
         }
         Ok(())
+    }
+
+    /// The 1-based value of option `e`, as both its forms report it.
+    fn option_value(&self, e: EnumType) -> i32 {
+        match e {
+            EnumType::ReferenceSource => {
+                variables::reference_source_value(self.stage.options.reference_source)
+            }
+            EnumType::Solver => variables::method_value(self.method),
+        }
     }
 
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), Rejected> {
@@ -350,16 +350,16 @@ where
                 ));
             }
             match v.slot {
-                Slot::Param
+                Slot::Param(id)
                     if params
                         .as_ref()
                         .unwrap_or(&self.stage.params)
-                        .get(v.name)
-                        .map(f64::to_bits)
-                        != Some(value.to_bits()) =>
+                        .value(id)
+                        .to_bits()
+                        != value.to_bits() =>
                 {
-                    check_bound(v.name, value)?;
-                    let _ = params.get_or_insert(self.stage.params).set(v.name, value);
+                    id.check(value)?;
+                    *params.get_or_insert(self.stage.params).value_mut(id) = value;
                     any_change = true;
                 }
                 Slot::Input(i) => {
@@ -399,10 +399,8 @@ where
                 continue;
             };
             match v.slot {
-                Slot::Param
-                    if self.stage.params.get(v.name).map(f64::to_bits) != Some(value.to_bits()) =>
-                {
-                    let _ = self.stage.params.set(v.name, value);
+                Slot::Param(id) if self.stage.params.value(id).to_bits() != value.to_bits() => {
+                    *self.stage.params.value_mut(id) = value;
                     retuned = true;
                 }
                 Slot::RelTol => {
@@ -457,10 +455,7 @@ where
         // Pass 1: check everything and work out the new option values, so that a rejected
         // call changes nothing.
         let mut sets = self.option_sets;
-        let mut chosen = [
-            variables::reference_source_value(self.stage.options.reference_source),
-            variables::method_value(self.method),
-        ];
+        let mut chosen = EnumType::ALL.map(|e| self.option_value(e));
         for (&vr, &value) in vrs.iter().zip(values) {
             let v = self.lookup(vr)?;
             let (Kind::Integer | Kind::Enumeration(_), Some(e)) = (v.kind, v.option_type()) else {
@@ -496,8 +491,11 @@ where
             chosen[k] = value;
         }
         // Pass 2: apply; an option set to the value it has changes nothing.
-        let reference_source = variables::REFERENCE_SOURCES[(chosen[0] - 1) as usize];
-        let method = Method::ALL[(chosen[1] - 1) as usize];
+        // Every value was checked against the items above.
+        let reference_source =
+            variables::reference_source_of(chosen[EnumType::ReferenceSource.index()])
+                .unwrap_or(self.stage.options.reference_source);
+        let method = variables::method_of(chosen[EnumType::Solver.index()]).unwrap_or(self.method);
         self.option_sets = sets;
         if reference_source != self.stage.options.reference_source || method != self.method {
             self.stage.options.reference_source = reference_source;
@@ -725,19 +723,6 @@ where
         Ok(())
     }
 
-    /// Time derivative of the reference in use, `[r, r_dot, r_ddot]'`.
-    fn reference_rate(&self) -> [f64; 3] {
-        if self.ref_in_use_is_external() {
-            [
-                self.stage.input.slope.r,
-                self.stage.input.slope.r_dot,
-                self.stage.input.slope.r_ddot,
-            ]
-        } else {
-            [self.stage.params.v_r, 0.0, 0.0]
-        }
-    }
-
     pub fn get_output_derivatives(
         &mut self,
         vrs: &[u32],
@@ -745,8 +730,7 @@ where
         out: &mut [f64],
     ) -> Result<(), Rejected> {
         let f = self.stage.rhs(self.time, &self.x);
-        let slopes = output_slopes(&self.stage, &self.x);
-        let rate = self.reference_rate();
+        let dy = self.stage.output_derivatives(self.time, &self.x);
         for k in 0..vrs.len() {
             let v = self.lookup(vrs[k])?;
             if v.causality != Causality::Output {
@@ -761,14 +745,7 @@ where
             }
             out[k] = match v.slot {
                 Slot::State(s) => s.index(self.system()).map_or(f64::NAN, |i| f[i]),
-                Slot::Output(o) => {
-                    let i = o.index();
-                    let mut d = (slopes.dx.row(i) * f)[0];
-                    for (j, r) in rate.iter().enumerate() {
-                        d += slopes.dref[(i, j)] * r;
-                    }
-                    d
-                }
+                Slot::Output(o) => dy[o.index()],
                 _ => f64::NAN,
             };
             if !out[k].is_finite() {
@@ -887,12 +864,9 @@ where
         }
         let dx =
             self.stage.jacobian(self.time, &self.x) * seed_x + self.stage.input_jacobian() * seed_u;
-        let s = output_slopes(&self.stage, &self.x);
-        let mut seed_ref = SVector::<f64, 3>::zeros();
-        if self.ref_in_use_is_external() {
-            seed_ref = SVector::<f64, 3>::new(seed_u[0], seed_u[1], seed_u[2]);
-        }
-        let dy: SVector<f64, NO> = s.dx * seed_x + s.dref * seed_ref;
+        let s = self.stage.output_jacobian(&self.x);
+        let seed_ref = self.stage.reference_input_jacobian() * seed_u;
+        let dy = s.dx * seed_x + s.dref * seed_ref;
         for (k, &vr) in unknowns.iter().enumerate() {
             let v = self.lookup(vr)?;
             dv_unknown[k] = match v.slot {
@@ -915,41 +889,6 @@ where
         }
         Ok(())
     }
-}
-
-/// Lower bound of a real parameter (strict where the model needs it).
-pub(crate) fn check_bound(name: &'static str, value: f64) -> Result<(), Rejected> {
-    let Some((_, bound)) = PARAM_BOUNDS.iter().find(|(n, _)| *n == name) else {
-        return Ok(());
-    };
-    let ok = match bound {
-        crate::model::Bound::Positive => value > 0.0,
-        crate::model::Bound::NonNegative => value >= 0.0,
-        crate::model::Bound::Any => true,
-    };
-    if ok {
-        Ok(())
-    } else {
-        let allowed = match bound {
-            crate::model::Bound::Positive => "> 0",
-            _ => ">= 0",
-        };
-        Err(format!(
-            "parameter {name} = {value}: allowed is {name} {allowed}"
-        ))
-    }
-}
-
-fn output_value(y: &crate::model::Outputs, i: usize) -> f64 {
-    [
-        y.r_ref,
-        y.e,
-        y.e_dot,
-        y.e_b,
-        y.f_friction,
-        y.f_fi,
-        y.f_control,
-    ][i]
 }
 
 pub fn capitalized(s: System) -> &'static str {

@@ -10,10 +10,10 @@
 //! checked as strictly as the API checks what it is given ([`check_core`]): a buffer is
 //! accepted only if a sequence of valid calls could have produced it.
 
-use super::core::{check_bound, Core};
+use super::core::Core;
 use super::variables::{self, VR_REL_TOL};
 use super::{AnyCore, FmiState, FmuType};
-use crate::model::{Inputs, Stage, StageModel, System, PARAM_BOUNDS};
+use crate::model::{Inputs, ParamId, Stage, StageModel, System};
 
 pub const MAGIC: [u8; 8] = *b"MSTAGE\r\n";
 pub const FORMAT_VERSION: u32 = 1;
@@ -167,14 +167,15 @@ where
     // Parameters: each as fmi2SetReal checks it, the whole set as fmi2ExitInitializationMode
     // does once past it.
     let p = &c.stage.params;
-    for (name, _) in PARAM_BOUNDS {
-        let v = p.get(name).unwrap_or(f64::NAN);
+    for id in ParamId::ALL {
+        let v = p.value(id);
         if !v.is_finite() {
             return Err(format!(
-                "parameter {name} = {v}: allowed are finite values only"
+                "parameter {} = {v}: allowed are finite values only",
+                id.name()
             ));
         }
-        check_bound(name, v)?;
+        id.check(v)?;
     }
     if !before_init {
         p.validate().map_err(|e| e.to_string())?;

@@ -5,13 +5,13 @@
 pub mod core;
 pub mod documentation;
 pub mod fmu_state;
-pub mod linearization;
 pub mod model_description;
 pub mod variables;
 
 use serde::{Deserialize, Serialize};
 
 use self::core::{Core, Rejected};
+use self::variables::LogCategory;
 use crate::model::System;
 
 /// `fmi2Status`.
@@ -282,28 +282,31 @@ impl Instance {
 
     // ----- logging -------------------------------------------------------------------------
 
-    fn enabled(&self, category: usize) -> bool {
-        self.logging_on && self.categories[category]
+    fn enabled(&self, category: LogCategory) -> bool {
+        self.logging_on && self.categories[category.index()]
     }
 
     /// Errors and warnings are logged even when logging is off: they explain a failed call.
     pub fn log_error(&self, message: &str) {
-        self.sink.log(Status::Error, "logStatusError", message);
+        self.sink
+            .log(Status::Error, LogCategory::StatusError.name(), message);
     }
 
     pub fn log_warning(&self, message: &str) {
-        self.sink.log(Status::Warning, "logStatusWarning", message);
+        self.sink
+            .log(Status::Warning, LogCategory::StatusWarning.name(), message);
     }
 
     fn log_call(&self, f: &Func) {
-        if self.enabled(variables::LOG_CALLS) {
-            self.sink.log(Status::Ok, "logCalls", f.name);
+        if self.enabled(LogCategory::Calls) {
+            self.sink.log(Status::Ok, LogCategory::Calls.name(), f.name);
         }
     }
 
     fn log_event(&self, message: &str) {
-        if self.enabled(variables::LOG_EVENTS) {
-            self.sink.log(Status::Ok, "logEvents", message);
+        if self.enabled(LogCategory::Events) {
+            self.sink
+                .log(Status::Ok, LogCategory::Events.name(), message);
         }
     }
 

@@ -518,7 +518,7 @@ where
 {
     let j = stage.jacobian(0.3, x);
     let ju = stage.input_jacobian();
-    let s = super::linearization::output_slopes(stage, x);
+    let s = stage.output_jacobian(x);
     let derivatives = (0..N)
         .map(|i| {
             (
@@ -527,7 +527,7 @@ where
             )
         })
         .collect();
-    let outputs = (0..super::linearization::NO)
+    let outputs = (0..crate::model::OutputVar::COUNT)
         .map(|i| {
             (
                 (0..N).filter(|&k| s.dx[(i, k)] != 0.0).collect(),
@@ -758,7 +758,7 @@ fn render(system: System, guid: &str) -> String {
         default_experiment: DefaultExperiment {
             start: num(0.0),
             stop: num(2.0),
-            tolerance: num(1e-6),
+            tolerance: num(super::core::DEFAULT_REL_TOL),
             step: num(1e-3),
         },
         variables: ModelVariables { variables: scalar },

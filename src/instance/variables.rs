@@ -4,7 +4,7 @@
 //! Start values are not written here: the XML reads them from a freshly instantiated model, so
 //! the defaults live only in [`crate::model::Params`], [`crate::model::Options`] and the instance.
 
-use crate::model::{ReferenceSource, System};
+use crate::model::{Bound, ParamId, ReferenceSource, System};
 use crate::solver::Method;
 
 /// The reference sources in the order of the `ReferenceSource` enumeration (1-based there).
@@ -99,6 +99,18 @@ pub fn reference_source_value(r: ReferenceSource) -> i32 {
         .map_or(1, |i| i as i32 + 1)
 }
 
+/// The reference source with 1-based value `value`, if there is one.
+pub fn reference_source_of(value: i32) -> Option<ReferenceSource> {
+    let i = usize::try_from(value).ok()?.checked_sub(1)?;
+    REFERENCE_SOURCES.get(i).copied()
+}
+
+/// The method with 1-based value `value`, if there is one.
+pub fn method_of(value: i32) -> Option<Method> {
+    let i = usize::try_from(value).ok()?.checked_sub(1)?;
+    Method::ALL.get(i).copied()
+}
+
 /// 1-based value of `m` in the `SolverMethod` enumeration and its Integer form.
 pub fn method_value(m: Method) -> i32 {
     Method::ALL
@@ -129,73 +141,54 @@ pub enum Initial {
     Calculated,
 }
 
-/// A continuous state, by meaning; its position in the state vector depends on the system.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StateVar {
-    Qt,
-    Vt,
-    Qb,
-    Vb,
-    Z,
-    Eint,
-}
-
-impl StateVar {
-    /// Index in the state vector of `system` (alpha `[q_t, v_t, z, e_int]`, beta
-    /// `[q_t, q_b, v_t, v_b, z, e_int]`), `None` for the bearing states of alpha.
-    pub const fn index(self, system: System) -> Option<usize> {
-        match system {
-            System::Alpha => match self {
-                StateVar::Qt => Some(0),
-                StateVar::Vt => Some(1),
-                StateVar::Z => Some(2),
-                StateVar::Eint => Some(3),
-                StateVar::Qb | StateVar::Vb => None,
-            },
-            System::Beta => Some(match self {
-                StateVar::Qt => 0,
-                StateVar::Qb => 1,
-                StateVar::Vt => 2,
-                StateVar::Vb => 3,
-                StateVar::Z => 4,
-                StateVar::Eint => 5,
-            }),
+impl Causality {
+    /// As FMI 2.0 writes it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }
 
-/// The non-state outputs, in the order of [`crate::model::Outputs`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum OutputVar {
-    RRef,
-    E,
-    EDot,
-    EB,
-    FFriction,
-    FFi,
-    FControl,
-}
-
-impl OutputVar {
-    pub const COUNT: usize = 7;
-
-    pub const fn index(self) -> usize {
-        self as usize
+impl Variability {
+    /// As FMI 2.0 writes it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Continuous => "continuous",
+        }
     }
 }
+
+impl Initial {
+    /// As FMI 2.0 writes it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Initial::Exact => "exact",
+            Initial::Calculated => "calculated",
+        }
+    }
+}
+
+pub use crate::model::{OutputVar, StateVar};
 
 /// Where a variable's value lives in the instance.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Slot {
-    /// A real parameter of [`crate::model::Params`], by the variable's name.
-    Param,
+    /// A real parameter of [`crate::model::Params`].
+    Param(ParamId),
     RelTol,
     MaxStep,
     ReferenceSource,
     Solver,
     UseInternalController,
     UseFeedforward,
-    /// `[r, r_dot, r_ddot, F_ext]` index.
+    /// `[r, r_dot, r_ddot, F_ext]` index ([`crate::model::Inputs::to_array`]).
     Input(usize),
     State(StateVar),
     Derivative(StateVar),
@@ -216,7 +209,7 @@ pub struct Variable {
     pub unit: Option<&'static str>,
     pub display_unit: Option<&'static str>,
     /// Upper bound for the XML; lower bounds of real parameters come from
-    /// [`crate::model::PARAM_BOUNDS`] (see [`Variable::min`]).
+    /// [`crate::model::PARAMS`] (see [`Variable::min`]).
     pub max: Option<f64>,
     pub min_override: Option<f64>,
     pub description: &'static str,
@@ -241,16 +234,13 @@ impl Variable {
         if self.min_override.is_some() {
             return self.min_override;
         }
-        if self.slot != Slot::Param {
-            return None;
+        match self.slot {
+            Slot::Param(id) => match id.spec().bound {
+                Bound::Positive | Bound::NonNegative => Some(0.0),
+                Bound::Any => None,
+            },
+            _ => None,
         }
-        crate::model::PARAM_BOUNDS
-            .iter()
-            .find(|(n, _)| *n == self.name)
-            .and_then(|(_, b)| match b {
-                crate::model::Bound::Positive | crate::model::Bound::NonNegative => Some(0.0),
-                crate::model::Bound::Any => None,
-            })
     }
 
     pub fn is_state(&self) -> bool {
@@ -289,33 +279,27 @@ const BASE: Variable = Variable {
     min_override: None,
     description: "",
     beta_only: false,
-    slot: Slot::Param,
+    slot: Slot::Param(ParamId::MT),
 };
 
-const fn param(
-    name: &'static str,
-    vr: u32,
-    unit: &'static str,
-    description: &'static str,
-) -> Variable {
+/// The variable of a real parameter: everything but its value reference comes from the
+/// parameter table [`crate::model::PARAMS`].
+const fn param(id: ParamId, vr: u32) -> Variable {
+    let s = id.spec();
     Variable {
-        name,
+        name: s.name,
         vr,
-        unit: Some(unit),
-        description,
+        variability: if s.tunable {
+            Variability::Tunable
+        } else {
+            Variability::Fixed
+        },
+        unit: Some(s.unit),
+        display_unit: s.display_unit,
+        description: s.description,
+        beta_only: s.beta_only,
+        slot: Slot::Param(id),
         ..BASE
-    }
-}
-
-const fn tunable(
-    name: &'static str,
-    vr: u32,
-    unit: &'static str,
-    description: &'static str,
-) -> Variable {
-    Variable {
-        variability: Variability::Tunable,
-        ..param(name, vr, unit, description)
     }
 }
 
@@ -465,42 +449,20 @@ pub const VR_LINEARLY_STABLE: u32 = 62;
 /// beta's without `q_b`, `v_b`), so that `ModelStructure/Derivatives` ascends: importers such as
 /// FMI++ take the state vector to be the states in the order of the variables.
 pub static VARIABLES: [Variable; 47] = [
-    param("m_t", VR_M_T, "kg", "table mass"),
-    Variable {
-        description: "bearing mass (alpha moves m_t + m_b as one body)",
-        ..param("m_b", VR_M_B, "kg", "")
-    },
-    param("f_S", VR_F_S, "N", "static friction force (f_S >= f_C)"),
-    param("f_C", VR_F_C, "N", "Coulomb friction force"),
-    param("v_s", VR_V_S, "m/s", "Stribeck velocity"),
-    param("sigma_0", VR_SIGMA_0, "N/m", "bristle stiffness"),
-    param("sigma_1", VR_SIGMA_1, "N.s/m", "bristle micro-damping"),
-    param(
-        "sigma_2",
-        VR_SIGMA_2,
-        "N.s/m",
-        "viscous friction coefficient",
-    ),
-    Variable {
-        beta_only: true,
-        ..param("k_FI", VR_K_FI, "N/m", "friction isolator stiffness")
-    },
-    Variable {
-        beta_only: true,
-        ..param("c_FI", VR_C_FI, "N.s/m", "friction isolator damping")
-    },
-    tunable("k_p", VR_K_P, "N/m", "proportional gain"),
-    tunable("k_i", VR_K_I, "N/(m.s)", "integral gain"),
-    tunable("k_d", VR_K_D, "N.s/m", "derivative gain"),
-    Variable {
-        display_unit: Some("mm/s"),
-        ..param(
-            "v_r",
-            VR_V_R,
-            "m/s",
-            "velocity of the internal ramp reference; operating point of the linear analysis",
-        )
-    },
+    param(ParamId::MT, VR_M_T),
+    param(ParamId::MB, VR_M_B),
+    param(ParamId::FS, VR_F_S),
+    param(ParamId::FC, VR_F_C),
+    param(ParamId::VS, VR_V_S),
+    param(ParamId::Sigma0, VR_SIGMA_0),
+    param(ParamId::Sigma1, VR_SIGMA_1),
+    param(ParamId::Sigma2, VR_SIGMA_2),
+    param(ParamId::KFi, VR_K_FI),
+    param(ParamId::CFi, VR_C_FI),
+    param(ParamId::KP, VR_K_P),
+    param(ParamId::KI, VR_K_I),
+    param(ParamId::KD, VR_K_D),
+    param(ParamId::VR, VR_V_R),
     Variable {
         name: "reference_source",
         vr: VR_REFERENCE_SOURCE,
@@ -854,36 +816,80 @@ pub fn of_system(system: System) -> impl Iterator<Item = &'static Variable> {
     VARIABLES.iter().filter(move |v| v.in_system(system))
 }
 
-/// Names used by both the runtime and the XML for the log categories.
-pub const LOG_CATEGORIES: [(&str, &str); 4] = [
-    (
-        "logStatusError",
-        "errors: invalid calls, values, failed steps",
-    ),
-    (
-        "logStatusWarning",
-        "warnings, e.g. no slipping equilibrium for the stability analysis",
-    ),
-    (
-        "logCalls",
-        "every FMI function call; only when named in fmi2SetDebugLogging",
-    ),
-    (
-        "logEvents",
-        "initialization, parameter retuning and state restoration",
-    ),
-];
+/// The log categories of the runtime and the XML.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogCategory {
+    StatusError,
+    StatusWarning,
+    Calls,
+    Events,
+}
 
-/// Position of `logCalls` in [`LOG_CATEGORIES`].
-pub const LOG_CALLS: usize = 2;
-/// Position of `logEvents` in [`LOG_CATEGORIES`].
-pub const LOG_EVENTS: usize = 3;
+impl LogCategory {
+    /// In the order of the XML's `LogCategories`.
+    pub const ALL: [LogCategory; 4] = [
+        LogCategory::StatusError,
+        LogCategory::StatusWarning,
+        LogCategory::Calls,
+        LogCategory::Events,
+    ];
 
-/// The categories logged with `loggingOn = true` and no category named: all but `logCalls`,
-/// which costs a message per FMI call (a 1000-step run 50 times slower).
+    pub const fn name(self) -> &'static str {
+        match self {
+            LogCategory::StatusError => "logStatusError",
+            LogCategory::StatusWarning => "logStatusWarning",
+            LogCategory::Calls => "logCalls",
+            LogCategory::Events => "logEvents",
+        }
+    }
+
+    pub const fn description(self) -> &'static str {
+        match self {
+            LogCategory::StatusError => "errors: invalid calls, values, failed steps",
+            LogCategory::StatusWarning => {
+                "warnings, e.g. no slipping equilibrium for the stability analysis"
+            }
+            LogCategory::Calls => "every FMI function call; only when named in fmi2SetDebugLogging",
+            LogCategory::Events => "initialization, parameter retuning and state restoration",
+        }
+    }
+
+    /// Logged with `loggingOn = true` and no category named: all but `logCalls`, which costs a
+    /// message per FMI call (a 1000-step run 50 times slower).
+    pub const fn default_on(self) -> bool {
+        !matches!(self, LogCategory::Calls)
+    }
+
+    /// Position in [`LogCategory::ALL`].
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// `(name, description)` of every log category, in [`LogCategory::ALL`] order.
+pub const LOG_CATEGORIES: [(&str, &str); LogCategory::ALL.len()] = {
+    let mut t = [("", ""); LogCategory::ALL.len()];
+    let mut i = 0;
+    while i < t.len() {
+        let c = LogCategory::ALL[i];
+        assert!(
+            c.index() == i,
+            "LogCategory::ALL must be in declaration order"
+        );
+        t[i] = (c.name(), c.description());
+        i += 1;
+    }
+    t
+};
+
+/// [`LogCategory::default_on`] per category, in [`LogCategory::ALL`] order.
 pub const fn default_log_categories() -> [bool; LOG_CATEGORIES.len()] {
-    let mut on = [true; LOG_CATEGORIES.len()];
-    on[LOG_CALLS] = false;
+    let mut on = [false; LOG_CATEGORIES.len()];
+    let mut i = 0;
+    while i < on.len() {
+        on[i] = LogCategory::ALL[i].default_on();
+        i += 1;
+    }
     on
 }
 

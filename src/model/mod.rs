@@ -4,8 +4,15 @@
 
 pub mod lugre;
 pub mod params;
+pub mod signals;
 pub mod stage;
 
 pub use lugre::{FrictionEval, LuGre};
-pub use params::{Bound, Options, ParamError, Params, ReferenceSource, UnknownParam, PARAM_BOUNDS};
-pub use stage::{Alpha, Beta, InputSignal, Inputs, Outputs, Reference, Stage, StageModel, System};
+pub use params::{
+    Bound, Options, ParamError, ParamId, ParamSpec, Params, ReferenceSource, UnknownParam, PARAMS,
+    PARAM_BOUNDS,
+};
+pub use signals::{OutputVar, StateVar, ALPHA_STATES, BETA_STATES};
+pub use stage::{
+    Alpha, Beta, InputSignal, Inputs, OutputJacobian, Outputs, Reference, Stage, StageModel, System,
+};

@@ -1,5 +1,5 @@
 //! Systems alpha and beta in absolute coordinates: the only place where the paper's state
-//! equations (Eq. originalSS with Eq. fullController) are written.
+//! equations (docs/MODEL.md Eq. (8) with Eq. (14)) and the outputs and their slopes are written.
 //!
 //! - alpha, `x = [q_t, v_t, z, e_int]`: one body of mass `m_alpha = m_t + m_b`, friction on it,
 //!   `v = v_t`.
@@ -7,13 +7,17 @@
 //!   `f_FI = k_FI (q_b - q_t) + c_FI (v_b - v_t)`; friction on the bearing, `v = v_b`; the
 //!   actuator acts on the table.
 //!
-//! `e_int = integral of (q_t - r) dt`, so the paper's `epsilon_i = k_i e_int` (NOTES.md).
+//! `e_int = integral of (q_t - r) dt`, so the paper's `epsilon_i = k_i e_int` (docs/MODEL.md,
+//! Conventions).
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use super::lugre::LuGre;
 use super::params::{Options, Params, ReferenceSource};
+use super::signals::{
+    index_in, position, state_names, OutputVar, StateVar, ALPHA_STATES, BETA_STATES,
+};
 use crate::ode::OdeSystem;
 
 /// The two systems of the paper.
@@ -36,10 +40,7 @@ impl System {
 
     /// Number of continuous states.
     pub fn n_states(self) -> usize {
-        match self {
-            System::Alpha => 4,
-            System::Beta => 6,
-        }
+        StateVar::of_system(self).len()
     }
 }
 
@@ -173,7 +174,7 @@ impl<const N: usize> Stage<N> {
         }
     }
 
-    /// `u = u_b + u_f`, Eq. (linearPIDStructure) and Eq. (fullController):
+    /// `u = u_b + u_f`, docs/MODEL.md Eqs. (6) and (14):
     /// `u_b = -k_i e_int - k_p e - k_d e'`, `u_f = (m_t + m_b) r''`.
     #[inline]
     fn control_force(&self, q_t: f64, v_t: f64, e_int: f64, re: &Reference) -> f64 {
@@ -206,7 +207,7 @@ impl<const N: usize> Stage<N> {
         }
     }
 
-    /// `d u / d [r, r_dot, r_ddot]` of Eq. (linearPIDStructure) with Eq. (fullController):
+    /// `d u / d [r, r_dot, r_ddot]` of docs/MODEL.md Eqs. (6) and (14):
     /// `[k_p, k_d, m_alpha]` (no last term without feedforward), zero without the controller.
     fn reference_gains(&self) -> [f64; 3] {
         if !self.options.use_internal_controller {
@@ -234,17 +235,33 @@ impl<const N: usize> Stage<N> {
     /// reference (the ramp's `v_r`, or the slopes of the external `r`, `r'`, `r''`) and the
     /// slope of `F_ext`, all constant over an interval. Also returns `d r / d t`.
     fn time_rates(&self) -> (f64, f64, f64) {
-        let rates = match self.options.reference_source {
+        let rates = self.reference_rate();
+        let g = self.reference_gains();
+        let du = g[0] * rates[0] + g[1] * rates[1] + g[2] * rates[2];
+        (du, self.input.slope.f_ext, rates[0])
+    }
+
+    /// `d [r, r_dot, r_ddot] / d t` of the reference in use: the ramp's `v_r`, or the slopes of
+    /// the external inputs (constant over an interval).
+    pub fn reference_rate(&self) -> [f64; 3] {
+        match self.options.reference_source {
             ReferenceSource::InternalRamp => [self.params.v_r, 0.0, 0.0],
             ReferenceSource::External => [
                 self.input.slope.r,
                 self.input.slope.r_dot,
                 self.input.slope.r_ddot,
             ],
-        };
-        let g = self.reference_gains();
-        let du = g[0] * rates[0] + g[1] * rates[1] + g[2] * rates[2];
-        (du, self.input.slope.f_ext, rates[0])
+        }
+    }
+
+    /// `d [r, r_dot, r_ddot] / d [r, r_dot, r_ddot, F_ext]` (inputs): the identity on the
+    /// reference inputs in external-reference mode, zero for the internal ramp.
+    pub fn reference_input_jacobian(&self) -> SMatrix<f64, 3, 4> {
+        let mut j = SMatrix::<f64, 3, 4>::zeros();
+        if self.external_reference() {
+            j.fixed_view_mut::<3, 3>(0, 0).fill_with_identity();
+        }
+        j
     }
 
     fn external_reference(&self) -> bool {
@@ -285,7 +302,7 @@ impl OdeSystem<4> for Alpha {
         j
     }
 
-    /// Eq. (originalSS) for alpha depends on `t` through `u`, `F_ext` and `e_int' = q_t - r`.
+    /// docs/MODEL.md Eq. (8) for alpha depends on `t` through `u`, `F_ext` and `e_int' = q_t - r`.
     fn time_derivative(&self, _t: f64, _x: &SVector<f64, 4>) -> Option<SVector<f64, 4>> {
         let (du, df_ext, dr) = self.time_rates();
         Some(SVector::<f64, 4>::new(
@@ -349,7 +366,7 @@ impl OdeSystem<6> for Beta {
         j
     }
 
-    /// Eq. (originalSS) for beta depends on `t` through `u`, `F_ext` (on the table) and
+    /// docs/MODEL.md Eq. (8) for beta depends on `t` through `u`, `F_ext` (on the table) and
     /// `e_int' = q_t - r`.
     fn time_derivative(&self, _t: f64, _x: &SVector<f64, 6>) -> Option<SVector<f64, 6>> {
         let (du, df_ext, dr) = self.time_rates();
@@ -373,11 +390,13 @@ impl OdeSystem<6> for Beta {
 /// What the layers above need of either system beyond the right-hand side.
 pub trait StageModel<const N: usize>: OdeSystem<N> {
     const SYSTEM: System;
+    /// The state vector, in order (docs/MODEL.md Eq. (7)).
+    const STATES: [StateVar; N];
     /// State names in state order, as the FMU's variables are called.
-    const STATE_NAMES: [&'static str; N];
+    const STATE_NAMES: [&'static str; N] = state_names(Self::STATES);
     /// Index of the sliding body's velocity (`v` of the LuGre model) and of `z`.
     const V_INDEX: usize;
-    const Z_INDEX: usize;
+    const Z_INDEX: usize = index_in(&Self::STATES, StateVar::Z);
 
     /// The non-state outputs at `(t, x)`.
     fn outputs(&self, t: f64, x: &SVector<f64, N>) -> Outputs;
@@ -398,9 +417,9 @@ fn nominal_z(p: &Params) -> f64 {
 
 impl StageModel<4> for Alpha {
     const SYSTEM: System = System::Alpha;
-    const STATE_NAMES: [&'static str; 4] = ["q_t", "v_t", "z", "e_int"];
-    const V_INDEX: usize = 1;
-    const Z_INDEX: usize = 2;
+    const STATES: [StateVar; 4] = ALPHA_STATES;
+    /// One body: the table's velocity slides.
+    const V_INDEX: usize = index_in(&ALPHA_STATES, StateVar::Vt);
 
     fn outputs(&self, t: f64, x: &SVector<f64, 4>) -> Outputs {
         let re = self.reference(t);
@@ -436,9 +455,9 @@ impl StageModel<4> for Alpha {
 
 impl StageModel<6> for Beta {
     const SYSTEM: System = System::Beta;
-    const STATE_NAMES: [&'static str; 6] = ["q_t", "q_b", "v_t", "v_b", "z", "e_int"];
-    const V_INDEX: usize = 3;
-    const Z_INDEX: usize = 4;
+    const STATES: [StateVar; 6] = BETA_STATES;
+    /// The bearing carries the friction.
+    const V_INDEX: usize = index_in(&BETA_STATES, StateVar::Vb);
 
     fn outputs(&self, t: f64, x: &SVector<f64, 6>) -> Outputs {
         let p = &self.params;
@@ -469,5 +488,87 @@ impl StageModel<6> for Beta {
 
     fn state_nominals(&self) -> SVector<f64, 6> {
         SVector::<f64, 6>::from([1e-3, 1e-3, 1e-2, 1e-2, nominal_z(&self.params), 1e-3])
+    }
+}
+
+/// `d y / d x` and `d y / d [r, r_dot, r_ddot]` of the non-state outputs `y` (rows in
+/// [`OutputVar::ALL`] order), with respect to the reference in use whatever its source.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputJacobian<const N: usize> {
+    pub dx: SMatrix<f64, { OutputVar::COUNT }, N>,
+    pub dref: SMatrix<f64, { OutputVar::COUNT }, 3>,
+}
+
+impl<const N: usize> Stage<N>
+where
+    Stage<N>: StageModel<N>,
+{
+    /// The slopes of [`StageModel::outputs`] at state `x`: the outputs are linear in the states
+    /// and the reference except the friction force, whose slopes are [`super::FrictionEval`]'s.
+    pub fn output_jacobian(&self, x: &SVector<f64, N>) -> OutputJacobian<N> {
+        let states = &<Self as StageModel<N>>::STATES;
+        let at = |s: StateVar| position(states, s);
+        let qt = at(StateVar::Qt).unwrap_or(0);
+        let vt = at(StateVar::Vt).unwrap_or(0);
+        // Alpha: table and bearing are one body.
+        let qb = at(StateVar::Qb).unwrap_or(qt);
+        let vb = at(StateVar::Vb).unwrap_or(vt);
+        let z = <Self as StageModel<N>>::Z_INDEX;
+        let ei = at(StateVar::Eint).unwrap_or(0);
+        let v = <Self as StageModel<N>>::V_INDEX;
+        let p = &self.params;
+
+        let mut dx = SMatrix::<f64, { OutputVar::COUNT }, N>::zeros();
+        let mut dref = SMatrix::<f64, { OutputVar::COUNT }, 3>::zeros();
+        let (r, rd) = (0, 1);
+        dref[(OutputVar::RRef.index(), r)] = 1.0;
+        dx[(OutputVar::E.index(), qt)] = 1.0;
+        dref[(OutputVar::E.index(), r)] = -1.0;
+        dx[(OutputVar::EDot.index(), vt)] = 1.0;
+        dref[(OutputVar::EDot.index(), rd)] = -1.0;
+        dx[(OutputVar::EB.index(), qb)] = 1.0;
+        dref[(OutputVar::EB.index(), r)] = -1.0;
+
+        let fr = self.lugre().eval(x[v], x[z]);
+        dx[(OutputVar::FFriction.index(), v)] = fr.dforce_dv;
+        dx[(OutputVar::FFriction.index(), z)] = fr.dforce_dz;
+
+        // f_FI = k_FI (q_b - q_t) + c_FI (v_b - v_t) (docs/MODEL.md Eq. (9)), beta only.
+        if at(StateVar::Qb).is_some() {
+            let o = OutputVar::FFi.index();
+            dx[(o, qb)] = p.k_fi;
+            dx[(o, qt)] = -p.k_fi;
+            dx[(o, vb)] = p.c_fi;
+            dx[(o, vt)] = -p.c_fi;
+        }
+
+        let o = OutputVar::FControl.index();
+        let c = self.control_slopes();
+        dx[(o, qt)] = c.d_qt;
+        dx[(o, vt)] = c.d_vt;
+        dx[(o, ei)] = c.d_eint;
+        for (k, g) in self.reference_gains().into_iter().enumerate() {
+            dref[(o, k)] = g;
+        }
+        OutputJacobian { dx, dref }
+    }
+
+    /// `d y / d t` of the non-state outputs along the trajectory at `(t, x)`: through the
+    /// states and through the reference's rate.
+    pub fn output_derivatives(
+        &self,
+        t: f64,
+        x: &SVector<f64, N>,
+    ) -> SVector<f64, { OutputVar::COUNT }> {
+        let f = self.rhs(t, x);
+        let s = self.output_jacobian(x);
+        let rate = self.reference_rate();
+        SVector::<f64, { OutputVar::COUNT }>::from_fn(|i, _| {
+            let mut d = (s.dx.row(i) * f)[0];
+            for (j, r) in rate.iter().enumerate() {
+                d += s.dref[(i, j)] * r;
+            }
+            d
+        })
     }
 }

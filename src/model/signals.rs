@@ -1,0 +1,146 @@
+//! The states and the non-state outputs of both systems, by meaning. Their positions in the
+//! state vector are [`ALPHA_STATES`] and [`BETA_STATES`] (docs/MODEL.md Eq. (7)); the outputs'
+//! order is [`OutputVar::ALL`], used for the output Jacobian's rows.
+
+use super::stage::{Outputs, System};
+
+/// A continuous state, by meaning; its position in the state vector depends on the system.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum StateVar {
+    Qt,
+    Vt,
+    Qb,
+    Vb,
+    Z,
+    Eint,
+}
+
+/// System alpha's state vector `[q_t, v_t, z, e_int]` (docs/MODEL.md Eq. (7a)).
+pub const ALPHA_STATES: [StateVar; 4] = [StateVar::Qt, StateVar::Vt, StateVar::Z, StateVar::Eint];
+
+/// System beta's state vector `[q_t, q_b, v_t, v_b, z, e_int]` (docs/MODEL.md Eq. (7b)).
+pub const BETA_STATES: [StateVar; 6] = [
+    StateVar::Qt,
+    StateVar::Qb,
+    StateVar::Vt,
+    StateVar::Vb,
+    StateVar::Z,
+    StateVar::Eint,
+];
+
+impl StateVar {
+    /// The FMU's variable name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            StateVar::Qt => "q_t",
+            StateVar::Vt => "v_t",
+            StateVar::Qb => "q_b",
+            StateVar::Vb => "v_b",
+            StateVar::Z => "z",
+            StateVar::Eint => "e_int",
+        }
+    }
+
+    /// The states of `system` in state-vector order.
+    pub const fn of_system(system: System) -> &'static [StateVar] {
+        match system {
+            System::Alpha => &ALPHA_STATES,
+            System::Beta => &BETA_STATES,
+        }
+    }
+
+    /// Index in the state vector of `system`, `None` for the bearing states of alpha.
+    pub const fn index(self, system: System) -> Option<usize> {
+        position(Self::of_system(system), self)
+    }
+}
+
+/// Position of `s` in `states`.
+pub const fn position(states: &[StateVar], s: StateVar) -> Option<usize> {
+    let mut i = 0;
+    while i < states.len() {
+        if states[i] as u8 == s as u8 {
+            return Some(i);
+        }
+        i += 1;
+    }
+    None
+}
+
+/// Position of `s` in `states`; a compile error where used in a constant if it is missing.
+pub const fn index_in<const N: usize>(states: &[StateVar; N], s: StateVar) -> usize {
+    match position(states, s) {
+        Some(i) => i,
+        None => panic!("state not in the state vector"),
+    }
+}
+
+/// The names of `states`.
+pub const fn state_names<const N: usize>(states: [StateVar; N]) -> [&'static str; N] {
+    let mut names = [""; N];
+    let mut i = 0;
+    while i < N {
+        names[i] = states[i].name();
+        i += 1;
+    }
+    names
+}
+
+/// A non-state output, by meaning.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum OutputVar {
+    RRef,
+    E,
+    EDot,
+    EB,
+    FFriction,
+    FFi,
+    FControl,
+}
+
+impl OutputVar {
+    pub const COUNT: usize = 7;
+
+    /// In row order of the output Jacobian.
+    pub const ALL: [OutputVar; OutputVar::COUNT] = [
+        OutputVar::RRef,
+        OutputVar::E,
+        OutputVar::EDot,
+        OutputVar::EB,
+        OutputVar::FFriction,
+        OutputVar::FFi,
+        OutputVar::FControl,
+    ];
+
+    /// Row in the output Jacobian ([`OutputVar::ALL`] order).
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl Outputs {
+    /// The value of output `o`.
+    pub fn get(&self, o: OutputVar) -> f64 {
+        match o {
+            OutputVar::RRef => self.r_ref,
+            OutputVar::E => self.e,
+            OutputVar::EDot => self.e_dot,
+            OutputVar::EB => self.e_b,
+            OutputVar::FFriction => self.f_friction,
+            OutputVar::FFi => self.f_fi,
+            OutputVar::FControl => self.f_control,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn output_rows_follow_the_enum() {
+        for (i, o) in OutputVar::ALL.iter().enumerate() {
+            assert_eq!(o.index(), i);
+        }
+    }
+}
