@@ -192,3 +192,23 @@ fn every_field_of_params_is_a_row_of_the_table() {
         assert_eq!(ParamId::from_name(spec.name), Some(spec.id));
     }
 }
+
+/// README.md's variable table is the generated one (`cargo run --example readme_variables`).
+#[test]
+fn readme_variable_table_is_current() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
+    let readme = std::fs::read_to_string(path).unwrap();
+    let filled = motion_stage::instance::documentation::fill_readme(&readme)
+        .expect("README.md has the gen:variables markers");
+    assert!(
+        filled == readme,
+        "README.md's variable table is out of date: run `cargo run --example readme_variables`"
+    );
+    for v in VARIABLES.iter() {
+        assert!(
+            readme.contains(&format!("| `{}`", v.name)),
+            "{} in README.md",
+            v.name
+        );
+    }
+}

@@ -1,7 +1,9 @@
-//! `documentation/index.html` of each FMU, written from the same variable table as the XML.
+//! `documentation/index.html` of each FMU and the README's variable table, written from the
+//! same variable table as the XML.
 
-use super::model_description::{guid, model_identifier};
-use super::variables::{self, Causality, Kind, Variability};
+use super::model_description::{guid, model_identifier, start_values};
+use super::variables::{self, Kind, LogCategory, Slot, Variable};
+use crate::model::Bound;
 use crate::model::System;
 
 fn esc(s: &str) -> String {
@@ -28,33 +30,97 @@ fn about(system: System) -> &'static str {
     }
 }
 
+/// `Real`, `Integer`, `Boolean`, with the value mapping of the enumerated options.
+fn type_text(v: &Variable) -> String {
+    match v.kind {
+        Kind::Real => "Real".to_string(),
+        Kind::Integer => match v.option_type() {
+            Some(e) => format!("Integer ({})", e.mapping()),
+            None => "Integer".to_string(),
+        },
+        Kind::Boolean => "Boolean".to_string(),
+        Kind::Enumeration(e) => format!("Enumeration ({})", e.mapping()),
+    }
+}
+
+/// Markers around the generated variable table in README.md.
+pub const README_MARKERS: (&str, &str) = ("<!-- gen:variables -->", "<!-- /gen:variables -->");
+
+/// The README's variable table (Markdown): every variable of both FMUs, those only System beta
+/// has marked "(beta)", with the start values a fresh instance reports and the allowed ranges.
+pub fn readme_variable_table() -> String {
+    // Beta has every variable; the start values of the shared ones are the same in alpha.
+    let starts = start_values(System::Beta);
+    let mut t = String::from(
+        "| name | valueReference | type | causality / variability | unit | start | range | \
+         description |\n| --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (v, start) in variables::of_system(System::Beta).zip(starts) {
+        let name = if v.in_system(System::Alpha) {
+            format!("`{}`", v.name)
+        } else {
+            format!("`{}` (beta)", v.name)
+        };
+        let (kind, start) = match (v.kind, start) {
+            (Kind::Enumeration(e), Some(s)) => {
+                let item = s
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|k| e.items().get(k.wrapping_sub(1)).copied());
+                (
+                    format!("Enumeration `{}`", e.type_name()),
+                    item.map_or(s, |(name, _)| format!("`{name}`")),
+                )
+            }
+            (Kind::Integer, s) => ("Integer".to_string(), s.unwrap_or_default()),
+            (_, s) => (type_text(v), s.unwrap_or_default()),
+        };
+        let range = match (v.slot, v.min(), v.max) {
+            (Slot::Param(id), _, _) => match id.spec().bound {
+                Bound::Positive => "> 0".to_string(),
+                Bound::NonNegative => ">= 0".to_string(),
+                Bound::Any => String::new(),
+            },
+            (_, Some(lo), Some(hi)) => format!("{lo:e} .. {hi}"),
+            (_, Some(lo), None) => format!(">= {lo}"),
+            (_, None, Some(hi)) => format!("<= {hi}"),
+            (_, None, None) => String::new(),
+        };
+        t.push_str(&format!(
+            "| {name} | {} | {kind} | {} / {} | {} | {start} | {range} | {} |\n",
+            v.vr,
+            v.causality.name(),
+            v.variability.name(),
+            v.unit.unwrap_or(""),
+            v.full_description().replace('|', "\\|"),
+        ));
+    }
+    t
+}
+
+/// `readme` with the text between [`README_MARKERS`] replaced by [`readme_variable_table`];
+/// `None` if the markers are missing.
+pub fn fill_readme(readme: &str) -> Option<String> {
+    let (open, close) = README_MARKERS;
+    let a = readme.find(open)? + open.len();
+    let b = a + readme[a..].find(close)?;
+    Some(format!(
+        "{}\n{}{}",
+        &readme[..a],
+        readme_variable_table(),
+        &readme[b..]
+    ))
+}
+
 /// The HTML page of `system`'s FMU; `figures` is the HTML of its Figures section (fmu-build
 /// draws the schematic and simulates a default run for it).
 pub fn index_html(system: System, figures: &str) -> String {
     let id = model_identifier(system);
     let mut rows = String::new();
     for v in variables::of_system(system) {
-        let kind = match v.kind {
-            Kind::Real => "Real".to_string(),
-            Kind::Integer => match v.option_type() {
-                Some(e) => format!("Integer ({})", e.mapping()),
-                None => "Integer".to_string(),
-            },
-            Kind::Boolean => "Boolean".to_string(),
-            Kind::Enumeration(e) => format!("Enumeration ({})", e.mapping()),
-        };
-        let causality = match v.causality {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-        };
-        let variability = match v.variability {
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Continuous => "continuous",
-        };
+        let kind = type_text(v);
+        let causality = v.causality.name();
+        let variability = v.variability.name();
         rows.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{causality} / \
              {variability}</td><td>{}</td><td>{}</td></tr>\n",
@@ -66,13 +132,12 @@ pub fn index_html(system: System, figures: &str) -> String {
         ));
     }
     let mut categories = String::new();
-    let default_on = variables::default_log_categories();
-    for (k, (name, description)) in variables::LOG_CATEGORIES.iter().enumerate() {
+    for c in LogCategory::ALL {
         categories.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td></tr>\n",
-            esc(name),
-            if default_on[k] { "yes" } else { "no" },
-            esc(description)
+            esc(c.name()),
+            if c.default_on() { "yes" } else { "no" },
+            esc(c.description())
         ));
     }
     format!(

@@ -14,6 +14,7 @@ mod render;
 mod schema;
 
 use render::render;
+pub use render::start_values;
 
 /// `MotionStageAlpha` / `MotionStageBeta`: the model name and the library's file name.
 pub fn model_identifier(system: System) -> &'static str {

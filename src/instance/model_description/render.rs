@@ -93,6 +93,15 @@ fn start_value(core: &mut AnyCore, v: &Variable) -> Option<String> {
     }
 }
 
+/// The start value of every variable of `system` that has one, as the XML writes it, in
+/// [`variables::of_system`] order.
+pub fn start_values(system: System) -> Vec<Option<String>> {
+    let mut core = AnyCore::new(system, FmuType::CoSimulation);
+    variables::of_system(system)
+        .map(|v| start_value(&mut core, v))
+        .collect()
+}
+
 /// Reads values from a core of either system without the state-machine checks.
 trait RawGet {
     fn get_real_any(&mut self, vr: &[u32], out: &mut [f64]);
