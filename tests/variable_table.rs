@@ -81,6 +81,9 @@ where
     observe(&mut c)
 }
 
+/// One way of changing a variable before initialization.
+type Setter<const N: usize> = Box<dyn Fn(&mut Core<N>)>;
+
 fn every_variable_has_an_effect<const N: usize>()
 where
     Stage<N>: StageModel<N>,
@@ -94,7 +97,7 @@ where
         let mut effect = false;
         for external in [false, true] {
             let base = run::<N>(external, &|_| {});
-            let sets: Vec<Box<dyn Fn(&mut Core<N>)>> = match v.kind {
+            let sets: Vec<Setter<N>> = match v.kind {
                 Kind::Real => {
                     let vr = v.vr;
                     vec![Box::new(move |c: &mut Core<N>| {
@@ -123,7 +126,7 @@ where
                                 } else {
                                     c.set_integer(&[vr], &[k]).unwrap();
                                 }
-                            }) as Box<dyn Fn(&mut Core<N>)>
+                            }) as Setter<N>
                         })
                         .collect()
                 }

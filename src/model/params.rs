@@ -231,11 +231,14 @@ impl ParamId {
     /// The sign check that `fmi2SetReal` applies to one finite value (the coupling
     /// `f_S >= f_C` is [`Params::validate`]'s).
     pub fn check(self, value: f64) -> Result<(), String> {
-        let allowed = match self.spec().bound {
-            Bound::Positive if !(value > 0.0) => "> 0",
-            Bound::NonNegative if !(value >= 0.0) => ">= 0",
-            _ => return Ok(()),
+        let (ok, allowed) = match self.spec().bound {
+            Bound::Positive => (value > 0.0, "> 0"),
+            Bound::NonNegative => (value >= 0.0, ">= 0"),
+            Bound::Any => (true, ""),
         };
+        if ok {
+            return Ok(());
+        }
         let name = self.name();
         Err(format!(
             "parameter {name} = {value}: allowed is {name} {allowed}"
