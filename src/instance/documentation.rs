@@ -43,6 +43,37 @@ fn type_text(v: &Variable) -> String {
     }
 }
 
+/// The type (enumerations by their type name), start value (enumerations by item name) and
+/// allowed range of `v`, as the README and the HTML page show them.
+fn cells(v: &Variable, start: Option<String>) -> (String, String, String) {
+    let (kind, start) = match (v.kind, start) {
+        (Kind::Enumeration(e), Some(s)) => {
+            let item = s
+                .parse::<usize>()
+                .ok()
+                .and_then(|k| e.items().get(k.wrapping_sub(1)).copied());
+            (
+                format!("Enumeration `{}`", e.type_name()),
+                item.map_or(s, |(name, _)| format!("`{name}`")),
+            )
+        }
+        (Kind::Integer, s) => ("Integer".to_string(), s.unwrap_or_default()),
+        (_, s) => (type_text(v), s.unwrap_or_default()),
+    };
+    let range = match (v.slot, v.min(), v.max) {
+        (Slot::Param(id), _, _) => match id.spec().bound {
+            Bound::Positive => "> 0".to_string(),
+            Bound::NonNegative => ">= 0".to_string(),
+            Bound::Any => String::new(),
+        },
+        (_, Some(lo), Some(hi)) => format!("{lo:e} .. {hi}"),
+        (_, Some(lo), None) => format!(">= {lo}"),
+        (_, None, Some(hi)) => format!("<= {hi}"),
+        (_, None, None) => String::new(),
+    };
+    (kind, start, range)
+}
+
 /// Markers around the generated variable table in README.md.
 pub const README_MARKERS: (&str, &str) = ("<!-- gen:variables -->", "<!-- /gen:variables -->");
 
@@ -61,31 +92,7 @@ pub fn readme_variable_table() -> String {
         } else {
             format!("`{}` (beta)", v.name)
         };
-        let (kind, start) = match (v.kind, start) {
-            (Kind::Enumeration(e), Some(s)) => {
-                let item = s
-                    .parse::<usize>()
-                    .ok()
-                    .and_then(|k| e.items().get(k.wrapping_sub(1)).copied());
-                (
-                    format!("Enumeration `{}`", e.type_name()),
-                    item.map_or(s, |(name, _)| format!("`{name}`")),
-                )
-            }
-            (Kind::Integer, s) => ("Integer".to_string(), s.unwrap_or_default()),
-            (_, s) => (type_text(v), s.unwrap_or_default()),
-        };
-        let range = match (v.slot, v.min(), v.max) {
-            (Slot::Param(id), _, _) => match id.spec().bound {
-                Bound::Positive => "> 0".to_string(),
-                Bound::NonNegative => ">= 0".to_string(),
-                Bound::Any => String::new(),
-            },
-            (_, Some(lo), Some(hi)) => format!("{lo:e} .. {hi}"),
-            (_, Some(lo), None) => format!(">= {lo}"),
-            (_, None, Some(hi)) => format!("<= {hi}"),
-            (_, None, None) => String::new(),
-        };
+        let (kind, start, range) = cells(v, start);
         t.push_str(&format!(
             "| {name} | {} | {kind} | {} / {} | {} | {start} | {range} | {} |\n",
             v.vr,
@@ -112,25 +119,31 @@ pub fn fill_readme(readme: &str) -> Option<String> {
     ))
 }
 
-/// The HTML page of `system`'s FMU; `figures` is the HTML of its Figures section (fmu-build
-/// draws the schematic and simulates a default run for it).
-pub fn index_html(system: System, figures: &str) -> String {
-    let id = model_identifier(system);
+/// One table row per variable of `system`.
+fn variable_rows(system: System) -> String {
     let mut rows = String::new();
-    for v in variables::of_system(system) {
+    for (v, start) in variables::of_system(system).zip(start_values(system)) {
+        let (_, start, range) = cells(v, start);
         let kind = type_text(v);
         let causality = v.causality.name();
         let variability = v.variability.name();
         rows.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{causality} / \
-             {variability}</td><td>{}</td><td>{}</td></tr>\n",
+             {variability}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             esc(v.name),
             v.vr,
             esc(&kind),
             esc(v.unit.unwrap_or("")),
+            esc(start.trim_matches('`')),
+            esc(&range),
             esc(v.description)
         ));
     }
+    rows
+}
+
+/// One table row per log category.
+fn category_rows() -> String {
     let mut categories = String::new();
     for c in LogCategory::ALL {
         categories.push_str(&format!(
@@ -140,6 +153,15 @@ pub fn index_html(system: System, figures: &str) -> String {
             esc(c.description())
         ));
     }
+    categories
+}
+
+/// The HTML page of `system`'s FMU; `figures` is the HTML of its Figures section (fmu-build
+/// draws the schematic and simulates a default run for it).
+pub fn index_html(system: System, figures: &str) -> String {
+    let id = model_identifier(system);
+    let rows = variable_rows(system);
+    let categories = category_rows();
     format!(
         r#"<!DOCTYPE html>
 <html lang="en">
@@ -202,7 +224,7 @@ exactly those.</p>
 
 <h2>Variables</h2>
 <table>
-<tr><th>name</th><th>valueReference</th><th>type</th><th>causality / variability</th><th>unit</th><th>description</th></tr>
+<tr><th>name</th><th>valueReference</th><th>type</th><th>causality / variability</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>
 {rows}</table>
 
 <h2>Quick start (Python, FMPy)</h2>

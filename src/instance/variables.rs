@@ -1,8 +1,12 @@
-//! The one table of FMU variables. It drives `fmi2Get*`/`fmi2Set*` at run time and the generated
-//! `modelDescription/*.xml`; value references are explicit constants, never derived from order.
+//! The one table of FMU variables. It drives `fmi2Get*`/`fmi2Set*` at run time (through typed
+//! [`Slot`]s), the generated `modelDescription/*.xml`, the documentation page and the README's
+//! variable table; value references are explicit constants, never derived from order. The rows
+//! of the real parameters take name, unit, range, tunability, system and description from the
+//! parameter table [`crate::model::PARAMS`].
 //!
 //! Start values are not written here: the XML reads them from a freshly instantiated model, so
-//! the defaults live only in [`crate::model::Params`], [`crate::model::Options`] and the instance.
+//! the defaults live only in [`crate::model::PARAMS`], [`crate::model::Options`] and the
+//! instance.
 
 use crate::model::{Bound, ParamId, ReferenceSource, System};
 use crate::solver::Method;

@@ -1,6 +1,7 @@
 //! The LuGre friction model (Modeling section) and its partial derivatives.
 //!
-//! `z' = v - a_z(v) z` (NOTES.md slip 1: the paper's Eq. (originalSS) drops the factor `z`),
+//! `z' = v - a_z(v) z` (docs/MODEL.md Eq. (1); the paper's Eq. (8) drops the factor `z`,
+//! correction 1),
 //! `a_z(v) = |v| / g(v)`, `g(v) = (f_C + (f_S - f_C) exp(-(v/v_s)^2)) / sigma_0`,
 //! `f_f = sigma_0 z + sigma_1 z' + sigma_2 v`.
 
@@ -108,7 +109,7 @@ impl LuGre {
         (if e > 0.0 { r2 * e } else { 0.0 }, e)
     }
 
-    /// `rho_f(v) = 2 - 2 f_C / (f_C + (f_S - f_C) exp(-(v/v_s)^2))`, Eq. (couplingTerm).
+    /// `rho_f(v) = 2 - 2 f_C / (f_C + (f_S - f_C) exp(-(v/v_s)^2))`, docs/MODEL.md Eq. (23).
     #[inline]
     pub fn rho_f(&self, v: f64) -> f64 {
         2.0 - 2.0 * self.f_c / (self.f_c + (self.f_s - self.f_c) * self.stribeck(v))
