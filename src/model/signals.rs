@@ -136,6 +136,31 @@ impl Outputs {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::{Alpha, Beta, Options, Params};
+    use crate::ode::OdeSystem;
+    use nalgebra::SVector;
+
+    /// The declared state order is the one the equations use: `q' = v` for each body and
+    /// `e_int' = q_t - r`.
+    #[test]
+    fn state_order_is_the_order_of_the_equations() {
+        let p = Params::default();
+        let t = 0.3;
+        let a = Alpha::new(p, Options::default());
+        let xa = SVector::<f64, 4>::new(1.1e-3, 0.012, 1.3e-6, 2e-4);
+        let fa = a.rhs(t, &xa);
+        let i = |s: StateVar| s.index(System::Alpha).unwrap();
+        assert_eq!(fa[i(StateVar::Qt)], xa[i(StateVar::Vt)]);
+        assert_eq!(fa[i(StateVar::Eint)], xa[i(StateVar::Qt)] - p.v_r * t);
+        let b = Beta::new(p, Options::default());
+        let xb = SVector::<f64, 6>::from([1.1e-3, 1.2e-3, 0.012, 0.011, 1.3e-6, 2e-4]);
+        let fb = b.rhs(t, &xb);
+        let j = |s: StateVar| s.index(System::Beta).unwrap();
+        assert_eq!(fb[j(StateVar::Qt)], xb[j(StateVar::Vt)]);
+        assert_eq!(fb[j(StateVar::Qb)], xb[j(StateVar::Vb)]);
+        assert_eq!(fb[j(StateVar::Eint)], xb[j(StateVar::Qt)] - p.v_r * t);
+        assert_eq!(StateVar::Qb.index(System::Alpha), None);
+    }
 
     #[test]
     fn output_rows_follow_the_enum() {
