@@ -326,6 +326,35 @@ where
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Option<String>, Rejected> {
+        if self.inputs_unchanged(vrs, values) {
+            return Ok(None);
+        }
+        self.set_real_checked(vrs, values)
+    }
+
+    /// Whether every value is that of a Real input, bit for bit, in a state where inputs are
+    /// settable and a set changes nothing: the call of a master that sets every connected input
+    /// before every step, answered without the general path's setup.
+    #[inline]
+    fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        use FmiState::*;
+        let now = self.inputs.to_array();
+        matches!(self.state, StepComplete | EventMode | ContinuousTimeMode)
+            && vrs.iter().zip(values).all(|(&vr, &value)| {
+                matches!(
+                    variables::find(self.system(), vr),
+                    Some(Variable { kind: Kind::Real, slot: Slot::Input(i), .. })
+                        if now[*i].to_bits() == value.to_bits()
+                )
+            })
+    }
+
+    #[inline(never)]
+    fn set_real_checked(
+        &mut self,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<Option<String>, Rejected> {
         let before_init = matches!(
             self.state,
             FmiState::Instantiated | FmiState::InitializationMode
