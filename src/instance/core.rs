@@ -332,20 +332,29 @@ where
         self.set_real_checked(vrs, values)
     }
 
-    /// Whether every value is that of a Real input, bit for bit, in a state where inputs are
-    /// settable and a set changes nothing: the call of a master that sets every connected input
-    /// before every step, answered without the general path's setup.
+    /// Whether every value is that of a settable Real input or tunable parameter, bit for bit,
+    /// after initialization, where such a set changes nothing: the call of a master that sets
+    /// every connected input before every step, answered without the general path's setup.
     #[inline]
     fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
         use FmiState::*;
         let now = self.inputs.to_array();
         matches!(self.state, StepComplete | EventMode | ContinuousTimeMode)
             && vrs.iter().zip(values).all(|(&vr, &value)| {
-                matches!(
-                    variables::find(self.system(), vr),
-                    Some(Variable { kind: Kind::Real, slot: Slot::Input(i), .. })
-                        if now[*i].to_bits() == value.to_bits()
-                )
+                let Some(v) = variables::find(self.system(), vr) else {
+                    return false;
+                };
+                let current = match v.slot {
+                    Slot::Input(i) => now[i],
+                    Slot::Param => match self.stage.params.get(v.name) {
+                        Some(p) => p,
+                        None => return false,
+                    },
+                    _ => return false,
+                };
+                v.kind == Kind::Real
+                    && current.to_bits() == value.to_bits()
+                    && self.check_settable(v).is_ok()
             })
     }
 
