@@ -429,17 +429,20 @@ impl<const N: usize> Integrator<N> {
         let mut stepped = false;
         let mut attempts: u64 = 0;
         loop {
-            // A landing step keeps no dense output: its end is served as is.
-            if t_end <= self.tn && (t_end == self.tn || self.dense.is_some()) {
-                self.x = match &self.dense {
-                    Some(d) if t_end < self.tn => d.eval(t_end),
-                    _ => self.xn,
+            if t_end <= self.tn {
+                let x = if t_end == self.tn {
+                    Some(self.xn)
+                } else {
+                    self.dense.as_ref().map(|d| d.eval(t_end))
                 };
-                self.t = t_end;
-                if !stepped {
-                    self.stats.served_from_dense_output += 1;
+                if let Some(x) = x {
+                    self.x = x;
+                    self.t = t_end;
+                    if !stepped {
+                        self.stats.served_from_dense_output += 1;
+                    }
+                    return Ok(());
                 }
-                return Ok(());
             }
             let remaining = t_end - self.tn;
             let res = resolution(self.tn, t_end);
