@@ -229,16 +229,13 @@ const NONSTIFF_RESET: u32 = 6;
 const EXPLICIT_H_RHO: f64 = 2.0;
 const EXPLICIT_HITS: u32 = 10;
 
-/// One step attempt: its size, end, the size proposed before cutting it, the call's target,
-/// and whether it was cut to land on the target after a restart (where the system is likely to
-/// change again: such a step needs neither a dense output nor `f` at its end yet).
+/// One step attempt: its size, end, the size proposed before cutting it, the call's target.
 #[derive(Clone, Copy)]
 struct Step {
     h: f64,
     t_new: f64,
     h_prop: f64,
     t_end: f64,
-    land: bool,
 }
 
 /// Largest step size ever proposed: keeps `t + h` finite on solutions the methods integrate
@@ -430,13 +427,12 @@ impl<const N: usize> Integrator<N> {
         let mut attempts: u64 = 0;
         loop {
             if t_end <= self.tn {
-                let x = if t_end == self.tn {
-                    Some(self.xn)
-                } else {
-                    self.dense.as_ref().map(|d| d.eval(t_end))
-                };
-                if let Some(x) = x {
-                    self.x = x;
+                if let Some(d) = &self.dense {
+                    self.x = if t_end == self.tn {
+                        self.xn
+                    } else {
+                        d.eval(t_end)
+                    };
                     self.t = t_end;
                     if !stepped {
                         self.stats.served_from_dense_output += 1;
@@ -474,7 +470,6 @@ impl<const N: usize> Integrator<N> {
                 t_new,
                 h_prop,
                 t_end,
-                land,
             };
             let accepted = match self.active {
                 Active::Explicit => self.step_explicit(sys, &step)?,
@@ -580,7 +575,6 @@ impl<const N: usize> Integrator<N> {
             t_new,
             h_prop,
             t_end,
-            land,
         } = *step;
         let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
         let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
@@ -606,7 +600,7 @@ impl<const N: usize> Integrator<N> {
             }
             self.err_old = err_sq.sqrt().max(1e-4);
             self.rejected_last = false;
-            self.dense = (!land).then_some(Dense {
+            self.dense = Some(Dense {
                 kind: Active::Explicit,
                 t0: self.tn,
                 h,
@@ -653,7 +647,6 @@ impl<const N: usize> Integrator<N> {
             t_new,
             h_prop,
             t_end,
-            land,
         } = *step;
         if !self.jac.valid {
             self.jac.jac = sys.jacobian(self.tn, &self.xn);
@@ -690,7 +683,6 @@ impl<const N: usize> Integrator<N> {
             h,
             rtol,
             &atol,
-            !land,
         );
         self.stats.rhs_evals += tr.rhs_calls;
         let err = tr.err;
@@ -709,18 +701,11 @@ impl<const N: usize> Integrator<N> {
             self.rejected_last = true;
             return Ok(false);
         }
-        // After a landing step `f` at its end is evaluated by the next call, if that continues
-        // from there (a restart evaluates it for the changed system instead).
-        let f1 = if land {
-            None
-        } else {
-            let f1 = sys.rhs(t_new, &tr.x1);
-            self.stats.rhs_evals += 1;
-            if !finite(&f1) {
-                return self.reject_non_finite(h, t_end);
-            }
-            Some(f1)
-        };
+        let f1 = sys.rhs(t_new, &tr.x1);
+        self.stats.rhs_evals += 1;
+        if !finite(&f1) {
+            return self.reject_non_finite(h, t_end);
+        }
         let mut fac = fac;
         if !self.first_step {
             let pred = (self.h_old / h) * (err * err / self.err_old).powf(rodas5p::ERR_EXPO) / SAFE;
@@ -739,7 +724,7 @@ impl<const N: usize> Integrator<N> {
         } else {
             0.0
         };
-        self.dense = (!land).then_some(Dense {
+        self.dense = Some(Dense {
             kind: Active::Implicit,
             t0: self.tn,
             h,
@@ -747,10 +732,7 @@ impl<const N: usize> Integrator<N> {
         });
         self.tn = t_new;
         self.xn = tr.x1;
-        match f1 {
-            Some(f1) => self.fxn = f1,
-            None => self.f_valid = false,
-        }
+        self.fxn = f1;
         self.jac.valid = false;
         self.stats.steps += 1;
         self.stats.implicit_steps += 1;
@@ -1050,7 +1032,7 @@ impl<const N: usize> Integrator<N> {
                 };
                 let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
                 let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-                let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol, true);
+                let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
                 let f1 = sys.rhs(self.tn, &tr.x1);
                 (tr.x1, f1, tr.dense)
             }

@@ -161,9 +161,7 @@ pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option
         if best == 0.0 || !best.is_finite() {
             return None;
         }
-        if p != k {
-            a.swap(p, k);
-        }
+        a.swap(p, k);
         swaps[k] = p;
         // The single elements of a row (its pivot column) are written after the row's vector
         // update, not before: a scalar store followed by a vector load of the same row stalls
@@ -224,7 +222,7 @@ pub(super) struct Trial<const N: usize> {
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `f_t = df/dt (t, x)` and the
 /// factored iteration matrix for this `h`. Seven right-hand side calls, eight when the stages
-/// cross a kink. Without `dense` the dense output is left zero unless the kink check needs it.
+/// cross a kink.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
@@ -236,7 +234,6 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     h: f64,
     rtol: f64,
     atol: &SVector<f64, N>,
-    dense: bool,
 ) -> Trial<N> {
     let piece = sys.piece(t, x);
     let mut smooth = true;
@@ -274,11 +271,7 @@ pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
             .zip(H[k].iter())
             .fold(SVector::<f64, N>::zeros(), |acc, (u, c)| acc + u * *c)
     };
-    let dense = if dense || !smooth {
-        [*x, x1, d(0), d(1), d(2)]
-    } else {
-        [SVector::zeros(); 5]
-    };
+    let dense = [*x, x1, d(0), d(1), d(2)];
     let w = weights(x, &x1, rtol, atol);
     let mut ok = finite(&x1);
     let mut err = err_norm(&e, &w);
