@@ -326,6 +326,44 @@ where
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Option<String>, Rejected> {
+        if self.inputs_unchanged(vrs, values) {
+            return Ok(None);
+        }
+        self.set_real_checked(vrs, values)
+    }
+
+    /// Whether every value is that of a settable Real input or tunable parameter, bit for bit,
+    /// after initialization, where such a set changes nothing: the call of a master that sets
+    /// every connected input before every step, answered without the general path's setup.
+    #[inline]
+    fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        use FmiState::*;
+        let now = self.inputs.to_array();
+        matches!(self.state, StepComplete | EventMode | ContinuousTimeMode)
+            && vrs.iter().zip(values).all(|(&vr, &value)| {
+                let Some(v) = variables::find(self.system(), vr) else {
+                    return false;
+                };
+                let current = match v.slot {
+                    Slot::Input(i) => now[i],
+                    Slot::Param => match self.stage.params.get(v.name) {
+                        Some(p) => p,
+                        None => return false,
+                    },
+                    _ => return false,
+                };
+                v.kind == Kind::Real
+                    && current.to_bits() == value.to_bits()
+                    && self.check_settable(v).is_ok()
+            })
+    }
+
+    #[inline(never)]
+    fn set_real_checked(
+        &mut self,
+        vrs: &[u32],
+        values: &[f64],
+    ) -> Result<Option<String>, Rejected> {
         let before_init = matches!(
             self.state,
             FmiState::Instantiated | FmiState::InitializationMode
