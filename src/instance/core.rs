@@ -346,10 +346,7 @@ where
                 };
                 let current = match v.slot {
                     Slot::Input(i) => now[i],
-                    Slot::Param => match self.stage.params.get(v.name) {
-                        Some(p) => p,
-                        None => return false,
-                    },
+                    Slot::Param(id) => self.stage.params.value(id),
                     _ => return false,
                 };
                 v.kind == Kind::Real
