@@ -1,9 +1,10 @@
 //! Checks of one platform binary read from its bytes: the right format and architectures, exactly
 //! the FMI 2.0 functions exported, no debug information, and (macOS) only the system library
-//! linked.
+//! linked and a valid code signature on the arm64 slice.
 
 use object::read::macho::{FatArch, MachOFatFile32};
 use object::{Architecture, BinaryFormat, NameOrOrdinal, Object};
+use sha2::{Digest, Sha256};
 
 use crate::platforms::Platform;
 
@@ -84,6 +85,9 @@ fn check_universal(data: &[u8], what: &str) -> Result<(), String> {
             a,
             &format!("{what} ({a:?} slice)"),
         )?;
+        if a == Architecture::Aarch64 {
+            check_code_signature(slice, &format!("{what} (arm64 slice)"))?;
+        }
         arches.push(a);
     }
     arches.sort_by_key(|a| format!("{a:?}"));
@@ -130,6 +134,72 @@ fn check_single(
         }
     }
     Ok(())
+}
+
+fn u32_at(data: &[u8], at: usize, big: bool) -> Option<u32> {
+    let b: [u8; 4] = data.get(at..at.checked_add(4)?)?.try_into().ok()?;
+    Some(if big {
+        u32::from_be_bytes(b)
+    } else {
+        u32::from_le_bytes(b)
+    })
+}
+
+/// Apple silicon maps only signed pages: the slice's code directory (SHA-256, ad hoc from the
+/// linker) must cover the file up to the signature and every page hash must match, also after
+/// the strip that follows the link.
+pub fn check_code_signature(macho: &[u8], what: &str) -> Result<(), String> {
+    let bad = |m: &str| format!("{what}: code signature: {m}");
+    let ncmds = u32_at(macho, 16, false).ok_or_else(|| bad("truncated header"))?;
+    let mut at = 32usize;
+    let mut sig = None;
+    for _ in 0..ncmds {
+        let cmd = u32_at(macho, at, false).ok_or_else(|| bad("truncated load command"))?;
+        let size = u32_at(macho, at + 4, false).ok_or_else(|| bad("truncated load command"))?;
+        if cmd == 0x1d {
+            sig = u32_at(macho, at + 8, false);
+        }
+        at += size.max(8) as usize;
+    }
+    let base = sig.ok_or_else(|| bad("missing (no LC_CODE_SIGNATURE)"))? as usize;
+    let be = |off: usize| u32_at(macho, off, true).ok_or_else(|| bad("truncated"));
+    if be(base)? != 0xfade_0cc0 {
+        return Err(bad("no embedded signature blob"));
+    }
+    for i in 0..be(base + 8)? as usize {
+        let (slot, off) = (be(base + 12 + 8 * i)?, be(base + 16 + 8 * i)? as usize);
+        let cd = base + off;
+        if slot != 0 || be(cd)? != 0xfade_0c02 {
+            continue;
+        }
+        let hash_off = be(cd + 16)? as usize;
+        let n_code = be(cd + 28)? as usize;
+        let code_limit = be(cd + 32)? as usize;
+        let fields = macho
+            .get(cd + 36..cd + 40)
+            .ok_or_else(|| bad("truncated"))?;
+        let (hash_size, hash_type, page_log2) = (fields[0], fields[1], fields[3]);
+        if hash_type != 2 || hash_size != 32 {
+            return Err(bad(&format!("hash type {hash_type}, expected SHA-256")));
+        }
+        let page = 1usize << page_log2.min(30);
+        if code_limit != base || n_code != code_limit.div_ceil(page) {
+            return Err(bad(&format!(
+                "{n_code} page hashes for {code_limit} bytes, signature at {base}"
+            )));
+        }
+        for k in 0..n_code {
+            let want = macho
+                .get(cd + hash_off + 32 * k..cd + hash_off + 32 * (k + 1))
+                .ok_or_else(|| bad("truncated hashes"))?;
+            let got = Sha256::digest(&macho[k * page..((k + 1) * page).min(code_limit)]);
+            if want != got.as_slice() {
+                return Err(bad(&format!("page {k} does not match its hash")));
+            }
+        }
+        return Ok(());
+    }
+    Err(bad("no code directory"))
 }
 
 fn exported_names(file: &object::File, what: &str) -> Result<Vec<String>, String> {
@@ -211,6 +281,62 @@ mod tests {
         dup.push("fmi2DoStep".into());
         dup.sort();
         assert!(compare_exports(&dup, "x").is_err());
+    }
+
+    /// A minimal 64-bit Mach-O: the header, an LC_CODE_SIGNATURE, 2.5 pages of code, then the
+    /// signature's blobs with the SHA-256 of each 4 KiB page.
+    fn signed_macho() -> Vec<u8> {
+        let base = 10_240usize;
+        let mut m: Vec<u8> = (0..base).map(|i| (i * 7 % 251) as u8).collect();
+        let le =
+            |m: &mut Vec<u8>, at: usize, v: u32| m[at..at + 4].copy_from_slice(&v.to_le_bytes());
+        le(&mut m, 0, 0xfeed_facf);
+        le(&mut m, 16, 1);
+        le(&mut m, 32, 0x1d);
+        le(&mut m, 36, 16);
+        le(&mut m, 40, base as u32);
+        let pages = base.div_ceil(4096);
+        let be = |v: u32| v.to_be_bytes();
+        m.extend(be(0xfade_0cc0));
+        m.extend(be(0));
+        m.extend(be(1));
+        m.extend(be(0));
+        m.extend(be(20));
+        let mut cd = Vec::new();
+        for v in [
+            0xfade_0c02,
+            0,
+            0x20400,
+            0,
+            44,
+            0,
+            0,
+            pages as u32,
+            base as u32,
+        ] {
+            cd.extend(be(v));
+        }
+        cd.extend([32, 2, 0, 12, 0, 0, 0, 0]);
+        for k in 0..pages {
+            cd.extend(Sha256::digest(&m[k * 4096..((k + 1) * 4096).min(base)]));
+        }
+        m.extend(cd);
+        m
+    }
+
+    #[test]
+    fn a_code_signature_is_checked_page_by_page() {
+        let good = signed_macho();
+        assert_eq!(check_code_signature(&good, "x"), Ok(()));
+        let mut tampered = good.clone();
+        tampered[9000] ^= 1;
+        let e = check_code_signature(&tampered, "x").unwrap_err();
+        assert!(e.contains("page 2 does not match"), "{e}");
+        let mut unsigned = good.clone();
+        unsigned[32] = 0x19;
+        let e = check_code_signature(&unsigned, "x").unwrap_err();
+        assert!(e.contains("no LC_CODE_SIGNATURE"), "{e}");
+        assert!(check_code_signature(&good[..10_300], "x").is_err());
     }
 
     #[test]

@@ -182,6 +182,22 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
     if lipo.is_none() {
         missing.push("llvm-lipo (apt package llvm)".to_string());
     }
+    // rustc strips Apple binaries with `rust-objcopy` from PATH (rustup ships it, Debian's
+    // Rust does not): LLVM's objcopy under that name, which also re-signs the arm64 slice.
+    let objcopy = match std::env::var("FMU_BUILD_OBJCOPY") {
+        Ok(o) => find(&o, &path),
+        Err(_) => [
+            "llvm-objcopy",
+            "llvm-objcopy-16",
+            "llvm-objcopy-15",
+            "llvm-objcopy-14",
+        ]
+        .iter()
+        .find_map(|n| find(n, &path)),
+    };
+    if objcopy.is_none() {
+        missing.push("llvm-objcopy (apt package llvm)".to_string());
+    }
     if find("cargo-zigbuild", &path).is_none() {
         missing.push(format!(
             "cargo-zigbuild (PyPI package cargo-zigbuild, in {})",
@@ -206,9 +222,14 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
         ));
     }
     let (cargo, rustc) = (cargo.unwrap_or_default(), rustc.unwrap_or_default());
+    let objcopy = objcopy.unwrap_or_default();
     // cargo-zigbuild runs `cargo` from PATH: make it the cross one.
     fs::create_dir_all(&shim).map_err(|e| format!("cannot create {}: {e}", shim.display()))?;
-    for (name, to) in [("cargo", &cargo), ("rustc", &rustc)] {
+    for (name, to) in [
+        ("cargo", &cargo),
+        ("rustc", &rustc),
+        ("rust-objcopy", &objcopy),
+    ] {
         let link = shim.join(name);
         let _ = fs::remove_file(&link);
         symlink(to, &link)?;
