@@ -171,6 +171,74 @@ def test_darwin64_is_universal_and_links_only_libsystem(system):
         assert libs == ["/usr/lib/libSystem.B.dylib"], (arch, out.stdout)
 
 
+def macho_slices(data: bytes) -> dict[str, bytes]:
+    """The slices of a universal Mach-O (fat header, big-endian), by architecture name."""
+    import struct
+    magic, n = struct.unpack_from(">II", data, 0)
+    assert magic == 0xCAFEBABE, hex(magic)
+    names = {0x01000007: "x86_64", 0x0100000C: "arm64"}
+    slices = {}
+    for i in range(n):
+        cputype, _, offset, size, _ = struct.unpack_from(">iiIII", data, 8 + 20 * i)
+        slices[names.get(cputype & 0xFFFFFFFF, hex(cputype))] = data[offset:offset + size]
+    return slices
+
+
+def code_signature_errors(macho: bytes) -> list[str]:
+    """Checks the slice's code signature as macOS does before it maps the pages: every page hash
+    of the code directory against the page's SHA-256. Empty when the signature is valid."""
+    import hashlib
+    import struct
+    magic, _, _, ncmds = struct.unpack_from("<IiiI", macho, 0)
+    assert magic == 0xFEEDFACF, hex(magic)
+    off, sig = 32, None
+    for _ in range(ncmds):
+        cmd, size = struct.unpack_from("<II", macho, off)
+        if cmd == 0x1D:  # LC_CODE_SIGNATURE
+            sig = struct.unpack_from("<II", macho, off + 8)
+        off += size
+    if sig is None:
+        return ["no LC_CODE_SIGNATURE"]
+    base = sig[0]
+    sb_magic, _, count = struct.unpack_from(">III", macho, base)
+    assert sb_magic == 0xFADE0CC0, hex(sb_magic)
+    errors, seen = [], False
+    for i in range(count):
+        slot, blob = struct.unpack_from(">II", macho, base + 12 + 8 * i)
+        cd = base + blob
+        if slot != 0 or struct.unpack_from(">I", macho, cd)[0] != 0xFADE0C02:
+            continue
+        seen = True
+        (_, _, _, _, hash_off, _, _, n_code, code_limit, hash_size, hash_type, _,
+         page_log2) = struct.unpack_from(">IIIIIIIIIBBBB", macho, cd)
+        if hash_type != 2 or hash_size != 32:
+            return [f"hash type {hash_type} size {hash_size}, expected SHA-256"]
+        if code_limit != base:
+            errors.append(f"code limit {code_limit}, signature at {base}")
+        page = 1 << page_log2
+        if n_code != -(-code_limit // page):
+            errors.append(f"{n_code} page hashes for {code_limit} bytes")
+        for k in range(n_code):
+            want = macho[cd + hash_off + 32 * k: cd + hash_off + 32 * (k + 1)]
+            got = hashlib.sha256(macho[k * page: min((k + 1) * page, code_limit)]).digest()
+            if want != got:
+                errors.append(f"page {k} hash differs")
+    return errors if seen else ["no code directory"]
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_darwin64_arm64_slice_carries_a_valid_code_signature(system):
+    # Apple silicon loads only signed code: the linker signs the arm64 slice (ad hoc) and the
+    # strip after it must keep every page hash right.
+    slices = macho_slices(binary(system, "darwin64").read_bytes())
+    assert sorted(slices) == ["arm64", "x86_64"]
+    assert code_signature_errors(slices["arm64"]) == []
+    # The check itself: one flipped byte in the code is one wrong page hash.
+    broken = bytearray(slices["arm64"])
+    broken[100] ^= 0xFF
+    assert code_signature_errors(bytes(broken)) == ["page 0 hash differs"]
+
+
 # ---------------------------------------------------------------------------------------------
 # fmu-build's own checks and failures.
 
