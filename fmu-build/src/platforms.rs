@@ -183,7 +183,8 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
         missing.push("llvm-lipo (apt package llvm)".to_string());
     }
     // rustc strips Apple binaries with `rust-objcopy` from PATH (rustup ships it, Debian's
-    // Rust does not): LLVM's objcopy under that name, which also re-signs the arm64 slice.
+    // Rust does not): LLVM's objcopy under that name. The arm64 slice's signature is checked
+    // after it (binary_check).
     let objcopy = match std::env::var("FMU_BUILD_OBJCOPY") {
         Ok(o) => find(&o, &path),
         Err(_) => [
