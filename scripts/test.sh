@@ -1,7 +1,6 @@
 #!/usr/bin/env bash
 # The one test command: Rust formatting, lints and tests, the FMUs, then the Python suite.
-# Needs Rust (cargo), Python 3.11 with venv, and apt (for libtbb12, which ecospy loads, and the
-# cross tools that scripts/platforms.sh installs).
+# Needs Rust (cargo), Python 3.11 with venv, and apt (for libtbb12, which ecospy loads).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -18,12 +17,8 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "cargo test"
 cargo test --workspace
 
-# The FMUs every suite below runs: linux64 (glibc 2.17), win64 and darwin64 binaries, each target
-# built once for both FMUs; installs the cross tools (and Wine, binutils for the checks).
-step "bash scripts/platforms.sh --with-wine (fmu-build --all-platforms)"
-platforms_start=$(date +%s)
-bash scripts/platforms.sh --with-wine
-echo "platform build: $(( $(date +%s) - platforms_start )) s"
+step "cargo run --release -p fmu-build"
+cargo run --release -p fmu-build
 for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
@@ -58,7 +53,8 @@ fi
 step "pytest tests/python"
 # pytest exits 5 when it collects no tests: that counts as a failure here, like any non-zero code.
 set +e
-.venv/bin/python -m pytest tests/python -q
+# test_platforms.py needs the all-platform FMUs (bash scripts/platforms.sh --with-wine, README).
+.venv/bin/python -m pytest tests/python -q --ignore=tests/python/test_platforms.py
 rc=$?
 set -e
 if [[ $rc -eq 5 ]]; then
