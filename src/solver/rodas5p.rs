@@ -7,10 +7,6 @@
 //! `(I/(gamma h) - J) U_i = f(t + c_i h, x + sum a_ij U_j) + sum c_ij U_j / h + d_i h f_t`,
 //! the last increment `U_8` being the difference of the order-5 and order-4 solutions.
 //!
-//! Against RODAS4 (order 4(3), six stages) it takes about half the steps on the stages' lightly
-//! damped oscillations at the same or smaller global error (System beta, stiff friction, rtol
-//! 1e-6: 1263 steps instead of 3009), for a third more work per step.
-//!
 //! The embedded estimate assumes a smooth `f` and controls the end point only; across a kink
 //! (LuGre's `|v|` at `v = 0`) both it and the dense output between the end points can be off by
 //! far more than the tolerance. So a trial whose stages see more than one smooth piece of `f`
@@ -115,7 +111,7 @@ const H: [[f64; 8]; 3] = [
 
 /// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it eight
 /// times (nine at a kink); for a handful of states a product with the explicit inverse
-/// (independent dot products) is several times faster than two triangular solves (a chain of dependent
+/// (independent dot products) is cheaper than two triangular solves (a chain of dependent
 /// operations), and as accurate for these well-conditioned matrices (the diagonal dominates as
 /// `h` shrinks).
 #[derive(Clone, Copy)]
@@ -132,10 +128,9 @@ impl<const N: usize> Solver<N> {
 
 /// `I/(gamma h) - J`, inverted; `None` if singular or not finite.
 ///
-/// In-place Gauss-Jordan elimination with partial pivoting (`N^3` multiply-adds), which runs
-/// once per step: about half the time of an LU followed by `N` solves for the columns of the
-/// inverse (6 x 6: 220 ns against 460 ns). Row swaps turn into column swaps of the result,
-/// undone at the end.
+/// In-place Gauss-Jordan elimination with partial pivoting (`N^3` multiply-adds), once per
+/// step: cheaper than an LU followed by `N` solves for the columns of the inverse. Row swaps
+/// turn into column swaps of the result, undone at the end.
 pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Solver<N>> {
     let d = 1.0 / (GAMMA * h);
     let mut a = [[0.0; N]; N];

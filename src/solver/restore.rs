@@ -1,0 +1,212 @@
+//! Checks of an integrator read from a serialized FMU state: recomputed, not trusted.
+
+use nalgebra::SVector;
+
+use super::*;
+use crate::ode::OdeSystem;
+
+/// Most a counter of [`Stats`] may hold in a restored integrator: far above any run, and far
+/// enough below `u64::MAX` that counting on cannot overflow.
+const STATS_LIMIT: u64 = 1 << 62;
+
+impl<const N: usize> Integrator<N> {
+    /// Checks an integrator that was read from outside (a serialized FMU state) against `sys`
+    /// and the user's point `(t, x)` it must stand at, so that it is one that a run could have
+    /// produced. The fields the continuation is computed from (internal point, `f` there, the
+    /// last step's dense output) are recomputed from the last step's start point and must match
+    /// bit for bit; the controller memory and the counters must lie in the ranges a run gives
+    /// (any value there continues correctly, within the tolerances). `continues`: the next
+    /// call continues from the internal point (the caller will not [`Integrator::invalidate`]
+    /// first), so the system must be the one of the last step. Costs up to five steps.
+    pub fn check_restored<S: OdeSystem<N>>(
+        &self,
+        sys: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        continues: bool,
+    ) -> Result<(), String> {
+        let fail = |what: &str| Err(format!("its integrator state is inconsistent: {what}"));
+        let st = &self.stats;
+        let floats = [self.t, self.tn, self.h, self.err_old, self.h_old];
+        if !(floats.iter().all(|v| v.is_finite())
+            && finite(&self.x)
+            && finite(&self.xn)
+            && finite(&self.fxn)
+            && finite(&self.power))
+        {
+            return fail("a non-finite value");
+        }
+        if self.t.to_bits() != t.to_bits() || !same(&self.x, x) {
+            return fail("its time or state differs from the instance's");
+        }
+        let counters = [
+            st.steps,
+            st.rejected_steps,
+            st.rhs_evals,
+            st.jacobian_evals,
+            st.lu_decompositions,
+            st.method_switches,
+            st.served_from_dense_output,
+            st.implicit_steps,
+        ];
+        if counters.iter().any(|&c| c > STATS_LIMIT)
+            || st.implicit_steps > st.steps
+            || st.rhs_evals < 6 * (st.steps - st.implicit_steps)
+            || st.lu_decompositions < st.implicit_steps
+            || st.jacobian_evals > st.lu_decompositions
+        {
+            return fail("its step counters contradict each other");
+        }
+        let method = self.settings.method;
+        match (method, self.active) {
+            (Method::Explicit, Active::Implicit) | (Method::Implicit, Active::Explicit) => {
+                return fail("the active method is not the one set");
+            }
+            _ => {}
+        }
+        let auto = method == Method::Auto;
+        if self.stiff_hits >= STIFF_HITS
+            || self.explicit_hits >= EXPLICIT_HITS
+            || self.nonstiff_hits > u32::MAX / 2
+            || (!auto && (self.stiff_hits | self.nonstiff_hits | self.explicit_hits) != 0)
+            || (self.active == Active::Implicit && (self.stiff_hits | self.nonstiff_hits) != 0)
+            || (self.active == Active::Explicit && self.explicit_hits != 0)
+        {
+            return fail("the stiffness counters are out of range");
+        }
+        let norm = self.power.norm();
+        if !(same(&self.power, &power_start()) || (norm - 1.0).abs() <= 1e-12) {
+            return fail("the power iteration vector is not normalized");
+        }
+        if !(1e-4..=1.0).contains(&self.err_old)
+            || self.first_step != (self.h_old == 0.0)
+            || !(0.0..=H_LIMIT).contains(&self.h_old)
+            || self.rejected_last
+        {
+            return fail("the step size controller memory is out of range");
+        }
+        if !(0.0..=10.0 * H_LIMIT).contains(&self.h) {
+            return fail("the proposed step size is out of range");
+        }
+        let Some(d) = &self.dense else {
+            if st.steps == 0 && self.h != 0.0 && self.t == self.tn {
+                return fail("a step size without a step");
+            }
+            if self.restart || !continues {
+                return Ok(());
+            }
+            let at_point = self.tn.to_bits() == self.t.to_bits() && same(&self.xn, &self.x);
+            let euler = self.f_valid
+                && self.t > self.tn
+                && self.t - self.tn <= resolution(self.tn, self.t)
+                && same(&(self.xn + self.fxn * (self.t - self.tn)), &self.x);
+            if !(at_point || euler) {
+                return fail("its internal point is not the instance's point");
+            }
+            if self.f_valid && !euler && !same(&self.fxn, &sys.rhs(self.tn, &self.xn)) {
+                return fail("f at the internal point is not the system's");
+            }
+            return Ok(());
+        };
+        if st.steps == 0 {
+            return fail("a dense output without a step");
+        }
+        if !(d.t0.is_finite() && d.h > 0.0 && d.h <= H_LIMIT && d.c.iter().all(finite)) {
+            return fail("the dense output interval or coefficients are out of range");
+        }
+        if self.h < 0.2 * d.h * (1.0 - 1e-15) || self.h > (10.0 * d.h).max(H_LIMIT) {
+            return fail("the proposed step size does not follow from the last step");
+        }
+        if d.kind != self.active && !(auto && self.first_step) {
+            return fail("the last step's method contradicts the active one");
+        }
+        match d.kind {
+            Active::Explicit if !self.first_step => {
+                return fail("implicit controller memory after an explicit step");
+            }
+            Active::Implicit if !self.first_step && self.h_old.to_bits() != d.h.to_bits() => {
+                return fail("the implicit controller memory is not the last step's");
+            }
+            _ => {}
+        }
+        if self.tn.to_bits() != (d.t0 + d.h).to_bits()
+            && (self.tn - d.t0).to_bits() != d.h.to_bits()
+        {
+            return fail("the internal time is not the end of the last step");
+        }
+        if self.restart || !continues {
+            // The next call starts over at (t, x): nothing else is used.
+            return Ok(());
+        }
+        // Where the user's point lies in the last step.
+        let x_at_t = if self.t == self.tn {
+            self.xn
+        } else if self.t < self.tn && self.t >= d.t0 {
+            d.eval(self.t)
+        } else if self.t > self.tn && self.t - self.tn <= resolution(self.tn, self.t) {
+            self.xn + self.fxn * (self.t - self.tn)
+        } else {
+            return fail("the instance's time lies outside the last step");
+        };
+        if !same(&x_at_t, &self.x) || !self.f_valid {
+            return fail("the instance's state is not the last step's solution");
+        }
+        // The last step again, from its start point. `f` there is the previous step's last
+        // stage, evaluated at that step's end, which may differ from `t0` by rounding.
+        let x0 = d.c[0];
+        let (mut up, mut down) = (d.t0, d.t0);
+        if self.same_step(sys, d, &sys.rhs(d.t0, &x0)) {
+            return Ok(());
+        }
+        for _ in 0..2 {
+            up = up.next_up();
+            down = down.next_down();
+            for t_f in [up, down] {
+                if self.same_step(sys, d, &sys.rhs(t_f, &x0)) {
+                    return Ok(());
+                }
+            }
+        }
+        fail("its last step does not follow from the step's start point")
+    }
+
+    /// Whether the last step, taken again from `d.c[0]` with `f = k1`, gives the stored
+    /// internal point, `f` there and the dense output, bit for bit.
+    pub(super) fn same_step<S: OdeSystem<N>>(
+        &self,
+        sys: &S,
+        d: &Dense<N>,
+        k1: &SVector<f64, N>,
+    ) -> bool {
+        let x0 = &d.c[0];
+        let (x1, f1, c) = match d.kind {
+            Active::Explicit => {
+                let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
+                let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                let tr = dopri5::trial(sys, d.t0, x0, k1, d.h, rtol, &atol, None);
+                (tr.x1, tr.k7, tr.dense)
+            }
+            Active::Implicit => {
+                let jac = sys.jacobian(d.t0, x0);
+                let f_t = match sys.time_derivative(d.t0, x0) {
+                    Some(f_t) => f_t,
+                    None => {
+                        let t1 = d.t0 + f64::EPSILON.sqrt() * d.t0.abs().max(d.h);
+                        (sys.rhs(t1, x0) - k1) / (t1 - d.t0)
+                    }
+                };
+                let Some(lu) = rodas5p::factor(&jac, d.h) else {
+                    return false;
+                };
+                let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
+                let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
+                let f1 = sys.rhs(self.tn, &tr.x1);
+                (tr.x1, f1, tr.dense)
+            }
+        };
+        same(&x1, &self.xn)
+            && same(&f1, &self.fxn)
+            && c.iter().zip(d.c.iter()).all(|(a, b)| same(a, b))
+    }
+}
