@@ -164,8 +164,19 @@ where
         }
         _ => {}
     }
-    // Parameters: each as fmi2SetReal checks it, the whole set as fmi2ExitInitializationMode
-    // does once past it.
+    check_parameters(c, before_init)?;
+    check_settings(c)?;
+    check_times(c, cs)?;
+    check_values(c, cs)?;
+    check_integrator(c, cs, before_init)
+}
+
+/// Each parameter as fmi2SetReal checks it, the whole set as fmi2ExitInitializationMode does
+/// once past it.
+fn check_parameters<const N: usize>(c: &Core<N>, before_init: bool) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
     let p = &c.stage.params;
     for id in ParamId::ALL {
         let v = p.value(id);
@@ -180,6 +191,14 @@ where
     if !before_init {
         p.validate().map_err(|e| e.to_string())?;
     }
+    Ok(())
+}
+
+/// rel_tol, max_step and the experiment's tolerance in their ranges.
+fn check_settings<const N: usize>(c: &Core<N>) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
     if let Some(v) = variables::find(c.system(), VR_REL_TOL) {
         let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
         if !(lo..=hi).contains(&c.rel_tol) {
@@ -200,6 +219,15 @@ where
             return Err(format!("tolerance = {tol}: allowed is a finite value > 0"));
         }
     }
+    Ok(())
+}
+
+/// Finite times; in Co-Simulation the last successful time is the time, not after the stop
+/// time.
+fn check_times<const N: usize>(c: &Core<N>, cs: bool) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
     if !(c.time.is_finite() && c.last_successful_time.is_finite()) {
         return Err(format!(
             "time = {}, last successful time = {}: allowed are finite times",
@@ -221,6 +249,14 @@ where
             ));
         }
     }
+    Ok(())
+}
+
+/// Finite states and inputs, and the model's input signal the one the inputs give.
+fn check_values<const N: usize>(c: &Core<N>, cs: bool) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
     if let Some((i, v)) = c.x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(format!(
             "state {} = {v}: allowed are finite values only",
@@ -242,6 +278,19 @@ where
     if sig.t0.to_bits() != c.time.to_bits() || sig.value != c.inputs || !slope_ok {
         return Err("the model's input signal differs from the inputs".into());
     }
+    Ok(())
+}
+
+/// The stability verdict recomputed; the integrator fresh before initialization, else with
+/// the settings the parameters give and recomputed by [`crate::solver::Integrator::check_restored`].
+fn check_integrator<const N: usize>(
+    c: &mut Core<N>,
+    cs: bool,
+    before_init: bool,
+) -> Result<(), String>
+where
+    Stage<N>: StageModel<N>,
+{
     // Derived: recomputed, never taken from the buffer.
     if !before_init || c.stability.is_some() {
         let _ = c.update_stability();
@@ -253,7 +302,7 @@ where
         }
         return Ok(());
     }
-    if c.state != Error {
+    if c.state != FmiState::Error {
         let expected = c.integrator_settings();
         if *c.integrator.settings() != expected {
             return Err(format!(
@@ -262,7 +311,7 @@ where
                 expected.max_steps
             ));
         }
-        if cs && c.state == StepComplete {
+        if cs && c.state == FmiState::StepComplete {
             c.integrator
                 .check_restored(&c.stage, c.time, &c.x, !c.dirty)?;
         } else {

@@ -9,6 +9,10 @@ use crate::ode::OdeSystem;
 /// enough below `u64::MAX` that counting on cannot overflow.
 const STATS_LIMIT: u64 = 1 << 62;
 
+fn inconsistent(what: &str) -> Result<(), String> {
+    Err(format!("its integrator state is inconsistent: {what}"))
+}
+
 impl<const N: usize> Integrator<N> {
     /// Checks an integrator that was read from outside (a serialized FMU state) against `sys`
     /// and the user's point `(t, x)` it must stand at, so that it is one that a run could have
@@ -25,8 +29,17 @@ impl<const N: usize> Integrator<N> {
         x: &SVector<f64, N>,
         continues: bool,
     ) -> Result<(), String> {
-        let fail = |what: &str| Err(format!("its integrator state is inconsistent: {what}"));
-        let st = &self.stats;
+        self.check_point(t, x)?;
+        self.check_counters()?;
+        self.check_controller()?;
+        match &self.dense {
+            None => self.check_without_step(sys, continues),
+            Some(d) => self.check_last_step(sys, d, continues),
+        }
+    }
+
+    /// Finite values, standing at the instance's point `(t, x)`.
+    fn check_point(&self, t: f64, x: &SVector<f64, N>) -> Result<(), String> {
         let floats = [self.t, self.tn, self.h, self.err_old, self.h_old];
         if !(floats.iter().all(|v| v.is_finite())
             && finite(&self.x)
@@ -34,11 +47,17 @@ impl<const N: usize> Integrator<N> {
             && finite(&self.fxn)
             && finite(&self.power))
         {
-            return fail("a non-finite value");
+            return inconsistent("a non-finite value");
         }
         if self.t.to_bits() != t.to_bits() || !same(&self.x, x) {
-            return fail("its time or state differs from the instance's");
+            return inconsistent("its time or state differs from the instance's");
         }
+        Ok(())
+    }
+
+    /// The counters in the ranges a run gives and consistent with each other.
+    fn check_counters(&self) -> Result<(), String> {
+        let st = &self.stats;
         let counters = [
             st.steps,
             st.rejected_steps,
@@ -55,12 +74,17 @@ impl<const N: usize> Integrator<N> {
             || st.lu_decompositions < st.implicit_steps
             || st.jacobian_evals > st.lu_decompositions
         {
-            return fail("its step counters contradict each other");
+            return inconsistent("its step counters contradict each other");
         }
+        Ok(())
+    }
+
+    /// The method, the stiffness counters and the step size controller memory.
+    fn check_controller(&self) -> Result<(), String> {
         let method = self.settings.method;
         match (method, self.active) {
             (Method::Explicit, Active::Implicit) | (Method::Implicit, Active::Explicit) => {
-                return fail("the active method is not the one set");
+                return inconsistent("the active method is not the one set");
             }
             _ => {}
         }
@@ -72,67 +96,82 @@ impl<const N: usize> Integrator<N> {
             || (self.active == Active::Implicit && (self.stiff_hits | self.nonstiff_hits) != 0)
             || (self.active == Active::Explicit && self.explicit_hits != 0)
         {
-            return fail("the stiffness counters are out of range");
+            return inconsistent("the stiffness counters are out of range");
         }
         let norm = self.power.norm();
         if !(same(&self.power, &power_start()) || (norm - 1.0).abs() <= 1e-12) {
-            return fail("the power iteration vector is not normalized");
+            return inconsistent("the power iteration vector is not normalized");
         }
         if !(1e-4..=1.0).contains(&self.err_old)
             || self.first_step != (self.h_old == 0.0)
             || !(0.0..=H_LIMIT).contains(&self.h_old)
             || self.rejected_last
         {
-            return fail("the step size controller memory is out of range");
+            return inconsistent("the step size controller memory is out of range");
         }
         if !(0.0..=10.0 * H_LIMIT).contains(&self.h) {
-            return fail("the proposed step size is out of range");
+            return inconsistent("the proposed step size is out of range");
         }
-        let Some(d) = &self.dense else {
-            if st.steps == 0 && self.h != 0.0 && self.t == self.tn {
-                return fail("a step size without a step");
-            }
-            if self.restart || !continues {
-                return Ok(());
-            }
-            let at_point = self.tn.to_bits() == self.t.to_bits() && same(&self.xn, &self.x);
-            let euler = self.f_valid
-                && self.t > self.tn
-                && self.t - self.tn <= resolution(self.tn, self.t)
-                && same(&(self.xn + self.fxn * (self.t - self.tn)), &self.x);
-            if !(at_point || euler) {
-                return fail("its internal point is not the instance's point");
-            }
-            if self.f_valid && !euler && !same(&self.fxn, &sys.rhs(self.tn, &self.xn)) {
-                return fail("f at the internal point is not the system's");
-            }
+        Ok(())
+    }
+
+    /// Before the first step: the internal point is the instance's (or an Euler step of the
+    /// time resolution from it), with the system's `f` there.
+    fn check_without_step(&self, sys: &impl OdeSystem<N>, continues: bool) -> Result<(), String> {
+        if self.stats.steps == 0 && self.h != 0.0 && self.t == self.tn {
+            return inconsistent("a step size without a step");
+        }
+        if self.restart || !continues {
             return Ok(());
-        };
-        if st.steps == 0 {
-            return fail("a dense output without a step");
+        }
+        let at_point = self.tn.to_bits() == self.t.to_bits() && same(&self.xn, &self.x);
+        let euler = self.f_valid
+            && self.t > self.tn
+            && self.t - self.tn <= resolution(self.tn, self.t)
+            && same(&(self.xn + self.fxn * (self.t - self.tn)), &self.x);
+        if !(at_point || euler) {
+            return inconsistent("its internal point is not the instance's point");
+        }
+        if self.f_valid && !euler && !same(&self.fxn, &sys.rhs(self.tn, &self.xn)) {
+            return inconsistent("f at the internal point is not the system's");
+        }
+        Ok(())
+    }
+
+    /// The last step's dense output and, if the run continues from it, the step recomputed from
+    /// its start point, bit for bit.
+    fn check_last_step(
+        &self,
+        sys: &impl OdeSystem<N>,
+        d: &Dense<N>,
+        continues: bool,
+    ) -> Result<(), String> {
+        if self.stats.steps == 0 {
+            return inconsistent("a dense output without a step");
         }
         if !(d.t0.is_finite() && d.h > 0.0 && d.h <= H_LIMIT && d.c.iter().all(finite)) {
-            return fail("the dense output interval or coefficients are out of range");
+            return inconsistent("the dense output interval or coefficients are out of range");
         }
         if self.h < 0.2 * d.h * (1.0 - 1e-15) || self.h > (10.0 * d.h).max(H_LIMIT) {
-            return fail("the proposed step size does not follow from the last step");
+            return inconsistent("the proposed step size does not follow from the last step");
         }
+        let auto = self.settings.method == Method::Auto;
         if d.kind != self.active && !(auto && self.first_step) {
-            return fail("the last step's method contradicts the active one");
+            return inconsistent("the last step's method contradicts the active one");
         }
         match d.kind {
             Active::Explicit if !self.first_step => {
-                return fail("implicit controller memory after an explicit step");
+                return inconsistent("implicit controller memory after an explicit step");
             }
             Active::Implicit if !self.first_step && self.h_old.to_bits() != d.h.to_bits() => {
-                return fail("the implicit controller memory is not the last step's");
+                return inconsistent("the implicit controller memory is not the last step's");
             }
             _ => {}
         }
         if self.tn.to_bits() != (d.t0 + d.h).to_bits()
             && (self.tn - d.t0).to_bits() != d.h.to_bits()
         {
-            return fail("the internal time is not the end of the last step");
+            return inconsistent("the internal time is not the end of the last step");
         }
         if self.restart || !continues {
             // The next call starts over at (t, x): nothing else is used.
@@ -146,10 +185,10 @@ impl<const N: usize> Integrator<N> {
         } else if self.t > self.tn && self.t - self.tn <= resolution(self.tn, self.t) {
             self.xn + self.fxn * (self.t - self.tn)
         } else {
-            return fail("the instance's time lies outside the last step");
+            return inconsistent("the instance's time lies outside the last step");
         };
         if !same(&x_at_t, &self.x) || !self.f_valid {
-            return fail("the instance's state is not the last step's solution");
+            return inconsistent("the instance's state is not the last step's solution");
         }
         // The last step again, from its start point. `f` there is the previous step's last
         // stage, evaluated at that step's end, which may differ from `t0` by rounding.
@@ -167,9 +206,8 @@ impl<const N: usize> Integrator<N> {
                 }
             }
         }
-        fail("its last step does not follow from the step's start point")
+        inconsistent("its last step does not follow from the step's start point")
     }
-
     /// Whether the last step, taken again from `d.c[0]` with `f = k1`, gives the stored
     /// internal point, `f` there and the dense output, bit for bit.
     pub(super) fn same_step<S: OdeSystem<N>>(
