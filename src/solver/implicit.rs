@@ -61,6 +61,7 @@ impl<const N: usize> Integrator<N> {
     }
 
     /// The Jacobian and `df/dt` at the internal point, unless the cache holds them already.
+    #[inline]
     pub(super) fn ensure_jacobian<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -90,6 +91,7 @@ impl<const N: usize> Integrator<N> {
 
     /// Takes the accepted trial: the next step size (Gustafsson's predictive controller), the
     /// dense output, the new internal point and the stiffness rule's count towards DOPRI5.
+    #[inline]
     fn accept_implicit(
         &mut self,
         step: &Step,
