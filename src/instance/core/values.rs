@@ -267,6 +267,7 @@ where
 
     /// The checks of `set_real` before anything changes: the parameters as the call would leave
     /// them (`None` if it changes none) and whether it changes any value at all.
+    #[inline(always)]
     pub(super) fn check_reals(
         &self,
         vrs: &[u32],
@@ -329,6 +330,7 @@ where
     }
 
     /// Applies a checked `set_real`.
+    #[inline(always)]
     pub(super) fn apply_reals(
         &mut self,
         vrs: &[u32],
