@@ -8,7 +8,7 @@
 //! the defaults live only in [`crate::model::PARAMS`], [`crate::model::Options`] and the
 //! instance.
 
-use crate::model::{Bound, ParamId, ReferenceSource, System};
+use crate::model::{Bound, InputVar, ParamId, ReferenceSource, System};
 use crate::solver::Method;
 
 /// The reference sources in the order of the `ReferenceSource` enumeration (1-based there).
@@ -192,8 +192,8 @@ pub enum Slot {
     Solver,
     UseInternalController,
     UseFeedforward,
-    /// `[r, r_dot, r_ddot, F_ext]` index ([`crate::model::Inputs::to_array`]).
-    Input(usize),
+    /// An input of [`crate::model::Inputs`].
+    Input(InputVar),
     State(StateVar),
     Derivative(StateVar),
     Output(OutputVar),
@@ -308,15 +308,14 @@ const fn param(id: ParamId, vr: u32) -> Variable {
 }
 
 const fn input(
-    name: &'static str,
+    input: InputVar,
     vr: u32,
-    index: usize,
     unit: &'static str,
     display: Option<&'static str>,
     description: &'static str,
 ) -> Variable {
     Variable {
-        name,
+        name: input.name(),
         vr,
         causality: Causality::Input,
         variability: Variability::Continuous,
@@ -324,7 +323,7 @@ const fn input(
         unit: Some(unit),
         display_unit: display,
         description,
-        slot: Slot::Input(index),
+        slot: Slot::Input(input),
         ..BASE
     }
 }
@@ -538,27 +537,30 @@ pub static VARIABLES: [Variable; 47] = [
         slot: Slot::MaxStep,
         ..BASE
     },
-    input("r", VR_R, 0, "m", Some("mm"), "external reference position"),
     input(
-        "r_dot",
+        InputVar::R,
+        VR_R,
+        "m",
+        Some("mm"),
+        "external reference position",
+    ),
+    input(
+        InputVar::RDot,
         VR_R_DOT,
-        1,
         "m/s",
         Some("mm/s"),
         "external reference velocity",
     ),
     input(
-        "r_ddot",
+        InputVar::RDdot,
         VR_R_DDOT,
-        2,
         "m/s2",
         None,
         "external reference acceleration",
     ),
     input(
-        "F_ext",
+        InputVar::FExt,
         VR_F_EXT,
-        3,
         "N",
         None,
         "external force on the table",

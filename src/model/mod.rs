@@ -12,7 +12,7 @@ pub use params::{
     Bound, Options, ParamError, ParamId, ParamSpec, Params, ReferenceSource, UnknownParam, PARAMS,
     PARAM_BOUNDS,
 };
-pub use signals::{OutputVar, StateVar, ALPHA_STATES, BETA_STATES};
+pub use signals::{InputVar, OutputVar, StateVar, ALPHA_STATES, BETA_STATES};
 pub use stage::{
     Alpha, Beta, InputSignal, Inputs, OutputJacobian, Outputs, Reference, Stage, StageModel, System,
 };

@@ -4,6 +4,34 @@
 
 use super::stage::{Outputs, System};
 
+/// An input, by meaning. Its position (`index`) is that of [`crate::model::Inputs::to_array`] and of the
+/// columns of the input Jacobian.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum InputVar {
+    R,
+    RDot,
+    RDdot,
+    FExt,
+}
+
+impl InputVar {
+    pub const ALL: [InputVar; 4] = [InputVar::R, InputVar::RDot, InputVar::RDdot, InputVar::FExt];
+
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The FMU's variable name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            InputVar::R => "r",
+            InputVar::RDot => "r_dot",
+            InputVar::RDdot => "r_ddot",
+            InputVar::FExt => "F_ext",
+        }
+    }
+}
+
 /// A continuous state, by meaning; its position in the state vector depends on the system.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum StateVar {
@@ -166,6 +194,24 @@ mod tests {
     fn output_rows_follow_the_enum() {
         for (i, o) in OutputVar::ALL.iter().enumerate() {
             assert_eq!(o.index(), i);
+        }
+    }
+
+    /// Each input reaches its own field, in both directions, at its position.
+    #[test]
+    fn inputs_by_meaning() {
+        use crate::model::Inputs;
+        let u = Inputs {
+            r: 1.0,
+            r_dot: 2.0,
+            r_ddot: 3.0,
+            f_ext: 4.0,
+        };
+        assert_eq!(u.to_array(), [1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(Inputs::from_array(u.to_array()), u);
+        assert_eq!(u.get(InputVar::FExt), 4.0);
+        for (k, i) in InputVar::ALL.iter().enumerate() {
+            assert_eq!(i.index(), k);
         }
     }
 }

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use super::lugre::LuGre;
 use super::params::{Options, Params, ReferenceSource};
 use super::signals::{
-    index_in, position, state_names, OutputVar, StateVar, ALPHA_STATES, BETA_STATES,
+    index_in, position, state_names, InputVar, OutputVar, StateVar, ALPHA_STATES, BETA_STATES,
 };
 use crate::ode::OdeSystem;
 
@@ -54,18 +54,31 @@ pub struct Inputs {
 }
 
 impl Inputs {
-    /// The values in the fixed order `[r, r_dot, r_ddot, F_ext]`.
+    /// The field of `input`: the one mapping from an input to its value.
+    pub fn get_mut(&mut self, input: InputVar) -> &mut f64 {
+        match input {
+            InputVar::R => &mut self.r,
+            InputVar::RDot => &mut self.r_dot,
+            InputVar::RDdot => &mut self.r_ddot,
+            InputVar::FExt => &mut self.f_ext,
+        }
+    }
+
+    pub fn get(mut self, input: InputVar) -> f64 {
+        *self.get_mut(input)
+    }
+
+    /// The values in the order of [`InputVar::ALL`].
     pub fn to_array(self) -> [f64; 4] {
-        [self.r, self.r_dot, self.r_ddot, self.f_ext]
+        InputVar::ALL.map(|i| self.get(i))
     }
 
     pub fn from_array(a: [f64; 4]) -> Self {
-        Self {
-            r: a[0],
-            r_dot: a[1],
-            r_ddot: a[2],
-            f_ext: a[3],
+        let mut u = Self::default();
+        for i in InputVar::ALL {
+            *u.get_mut(i) = a[i.index()];
         }
+        u
     }
 }
 

@@ -15,13 +15,14 @@
 
 use motion_stage::analysis::{equilibrium_jacobian, linear_stability};
 use motion_stage::model::{Alpha, Beta, Params, StageModel, System};
-use rayon::prelude::*;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::exit;
 use std::time::Instant;
-use study::sweep::{agreement, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings};
+use study::sweep::{
+    agreement, grid, lambda_max, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings,
+};
 
 fn fail(msg: &str) -> ! {
     eprintln!("paper_maps: {msg}");
@@ -38,21 +39,9 @@ fn with(base: &Params, changes: &[(&str, f64)]) -> Params {
 
 /// `lambda_max` over the grid (`b` fastest), in parallel.
 fn lambda_map(system: System, base: &Params, a: &Axis, b: &Axis) -> Vec<f64> {
-    let pairs: Vec<(f64, f64)> = a
-        .values
-        .iter()
-        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
-        .collect();
-    pairs
-        .par_iter()
-        .map(|&(x, y)| {
-            let mut p = *base;
-            if p.set(&a.name, x).is_err() || p.set(&b.name, y).is_err() {
-                return f64::NAN;
-            }
-            linear_stability(system, &p).map_or(f64::NAN, |s| s.lambda_max)
-        })
-        .collect()
+    grid(base, a, b, |_, _, p| {
+        p.map_or(f64::NAN, |p| lambda_max(system, p))
+    })
 }
 
 struct Out {

@@ -575,32 +575,12 @@ pub fn sweep_verdicts(
     s: &VerdictSettings,
 ) -> Result<Vec<VerdictCell>, SweepError> {
     s.check()?;
-    let pairs: Vec<(f64, f64)> = a
-        .values
-        .iter()
-        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
-        .collect();
-    Ok(pairs
-        .par_iter()
-        .map(|&(x, y)| {
-            let mut p = *base;
-            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
-            VerdictCell {
-                a: x,
-                b: y,
-                decision: if named {
-                    decide(system, &p, s).ok()
-                } else {
-                    None
-                },
-                lambda_max: if named {
-                    linear_stability(system, &p).map_or(f64::NAN, |st| st.lambda_max)
-                } else {
-                    f64::NAN
-                },
-            }
-        })
-        .collect())
+    Ok(grid(base, a, b, |x, y, p| VerdictCell {
+        a: x,
+        b: y,
+        decision: p.and_then(|p| decide(system, p, s).ok()),
+        lambda_max: p.map_or(f64::NAN, |p| lambda_max(system, p)),
+    }))
 }
 
 /// Writes `<a>,<b>,verdict,certain,t_decided,start_amplitude,amplitude,lambda_max` with a header
@@ -679,6 +659,30 @@ pub fn agreement(cells: &[VerdictCell], nb: usize) -> (f64, usize) {
     (agree as f64 / total as f64, total)
 }
 
+/// `f(a, b, params)` for every `(a, b)` of the grid (`b` varies fastest) in parallel in the
+/// current rayon pool, with `params` the base set with both axes' parameters set (`None` where a
+/// name is unknown): the one grid loop of the maps.
+pub fn grid<T: Send>(
+    base: &Params,
+    a: &Axis,
+    b: &Axis,
+    f: impl Fn(f64, f64, Option<&Params>) -> T + Sync,
+) -> Vec<T> {
+    let pairs: Vec<(f64, f64)> = a
+        .values
+        .iter()
+        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
+        .collect();
+    pairs
+        .par_iter()
+        .map(|&(x, y)| {
+            let mut p = *base;
+            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
+            f(x, y, named.then_some(&p))
+        })
+        .collect()
+}
+
 /// One axis of a map: a parameter name (FMU spelling) and its values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Axis {
@@ -747,35 +751,21 @@ pub struct Cell {
 /// pool; other parameters come from `base`. An invalid cell gives NaN, not an error, so one bad
 /// corner does not sink a map.
 pub fn sweep(system: System, base: &Params, a: &Axis, b: &Axis, s: &SimSettings) -> Vec<Cell> {
-    let pairs: Vec<(f64, f64)> = a
-        .values
-        .iter()
-        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
-        .collect();
-    pairs
-        .par_iter()
-        .map(|&(x, y)| {
-            let mut p = *base;
-            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
-            let m = if named {
-                measure(system, &p, s).ok()
-            } else {
-                None
-            };
-            let lambda_max = if named {
-                linear_stability(system, &p).map_or(f64::NAN, |st| st.lambda_max)
-            } else {
-                f64::NAN
-            };
-            Cell {
-                a: x,
-                b: y,
-                amplitude: m.map_or(f64::NAN, |m| m.amplitude),
-                lambda_max,
-                verdict: m.map(|m| m.verdict),
-            }
-        })
-        .collect()
+    grid(base, a, b, |x, y, p| {
+        let m = p.and_then(|p| measure(system, p, s).ok());
+        Cell {
+            a: x,
+            b: y,
+            amplitude: m.map_or(f64::NAN, |m| m.amplitude),
+            lambda_max: p.map_or(f64::NAN, |p| lambda_max(system, p)),
+            verdict: m.map(|m| m.verdict),
+        }
+    })
+}
+
+/// Largest real part at the slipping equilibrium, NaN where the analysis has none.
+pub fn lambda_max(system: System, p: &Params) -> f64 {
+    linear_stability(system, p).map_or(f64::NAN, |st| st.lambda_max)
 }
 
 /// Writes `<a>,<b>,amplitude,lambda_max` with a header line.

@@ -108,7 +108,7 @@ where
                 ..
             }) = variables::find(self.system(), vrs[k])
             {
-                a[*i] = values[k];
+                a[i.index()] = values[k];
             }
         }
         self.slopes = Inputs::from_array(a);

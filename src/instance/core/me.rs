@@ -100,7 +100,7 @@ where
             let v = self.lookup(vr)?;
             match v.slot {
                 Slot::State(s) => seed_x[s.index(sys).unwrap_or(0)] += dv,
-                Slot::Input(i) => seed_u[i] += dv,
+                Slot::Input(i) => seed_u[i.index()] += dv,
                 _ => {
                     return Err(format!(
                         "{} as a known: allowed are states and inputs",

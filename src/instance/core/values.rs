@@ -61,7 +61,7 @@ where
                 Slot::Param(id) => self.stage.params.value(id),
                 Slot::RelTol => self.rel_tol,
                 Slot::MaxStep => self.max_step,
-                Slot::Input(i) => self.inputs.to_array()[i],
+                Slot::Input(i) => self.inputs.get(i),
                 Slot::State(s) => s.index(self.system()).map_or(f64::NAN, |i| self.x[i]),
                 Slot::Derivative(s) => {
                     let f = *derivs.get_or_insert_with(|| self.stage.rhs(self.time, &self.x));
@@ -233,7 +233,7 @@ where
                     return false;
                 };
                 let current = match v.slot {
-                    Slot::Input(i) => now[i],
+                    Slot::Input(i) => now[i.index()],
                     Slot::Param(id) => self.stage.params.value(id),
                     _ => return false,
                 };
@@ -306,7 +306,7 @@ where
                     any_change = true;
                 }
                 Slot::Input(i) => {
-                    any_change |= self.inputs.to_array()[i].to_bits() != value.to_bits();
+                    any_change |= self.inputs.get(i).to_bits() != value.to_bits();
                 }
                 Slot::RelTol => {
                     let (lo, hi) = (v.min().unwrap_or(0.0), v.max.unwrap_or(1.0));
@@ -355,10 +355,9 @@ where
                 }
                 Slot::MaxStep => self.max_step = value,
                 Slot::Input(i) => {
-                    let mut a = self.inputs.to_array();
-                    if a[i].to_bits() != value.to_bits() {
-                        a[i] = value;
-                        self.inputs = Inputs::from_array(a);
+                    let slot = self.inputs.get_mut(i);
+                    if slot.to_bits() != value.to_bits() {
+                        *slot = value;
                         // The state stays continuous: the integrator keeps its step size
                         // controller (synced below, so the next step needs no `dirty`).
                         // Before initialization there is nothing to keep: exit rebuilds it.

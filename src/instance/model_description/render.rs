@@ -11,7 +11,7 @@ use crate::instance::variables::{
     self, Causality, EnumType, Initial, Kind, LogCategory, Slot, Variable,
 };
 use crate::instance::{AnyCore, FmuType};
-use crate::model::{StageModel, StateVar, System};
+use crate::model::{InputVar, StageModel, StateVar, System};
 
 /// `(name, base-unit exponents kg/m/s, display units)`.
 type UnitRow = (&'static str, [i32; 3], &'static [(&'static str, f64)]);
@@ -163,7 +163,7 @@ impl Listing {
     }
 
     fn input_index(&self, i: usize) -> usize {
-        self.index_of(|v| v.slot == Slot::Input(i))
+        self.index_of(|v| v.slot == Slot::Input(InputVar::ALL[i]))
     }
 
     /// `"i j k"`: the indices of the given states and inputs, ascending.
