@@ -8,9 +8,10 @@
 #                                             (Wine, binutils for the export checks)
 #
 # apt (Debian): rustc-web, cargo-web, rust-web-src (Rust with its standard library's source, for
-# -Zbuild-std), gcc-mingw-w64-x86-64 (Windows linker), llvm (llvm-lipo, llvm-nm, llvm-objdump).
+# -Zbuild-std), gcc-mingw-w64-x86-64 (Windows linker), llvm (llvm-lipo, llvm-nm, llvm-objdump,
+# llvm-objcopy), lld-16 (ld64.lld, the macOS linker).
 # PyPI, in target/cross-tools (a venv): cargo-zigbuild and ziglang (the linker for glibc 2.17
-# and for macOS).
+# and libSystem.tbd, the stub of the macOS system library that ld64.lld links against).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -24,7 +25,7 @@ for a in "$@"; do
     esac
 done
 
-packages=(rustc-web cargo-web rust-web-src gcc-mingw-w64-x86-64 llvm)
+packages=(rustc-web cargo-web rust-web-src gcc-mingw-w64-x86-64 llvm lld-16)
 if [[ $wine == 1 ]]; then packages+=(wine64 binutils); fi
 missing=()
 for p in "${packages[@]}"; do

@@ -8,6 +8,7 @@
 
 mod binary_check;
 mod docs_assets;
+mod macos_sdk;
 mod platforms;
 
 use std::fs;

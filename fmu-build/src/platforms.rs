@@ -4,13 +4,19 @@
 //! Cross builds use one toolchain, Debian's Rust (`rustc-web`, `cargo-web`) with the standard
 //! library's source (`rust-web-src`): `-Zbuild-std` compiles std for targets that have no
 //! prebuilt std here, with `panic_unwind` so that the FFI guard keeps catching panics.
-//! Linkers: zig (through cargo-zigbuild) for Linux against glibc 2.17 and for macOS;
-//! mingw-w64's gcc for Windows; llvm-lipo joins the two macOS slices.
+//! Linkers: zig (through cargo-zigbuild) for Linux against glibc 2.17; mingw-w64's gcc for
+//! Windows; LLVM's Mach-O linker `ld64.lld` (Debian's lld-16) for macOS, against zig's stub of
+//! libSystem (see `macos_sdk.rs`), and llvm-lipo joins the two macOS slices. zig's own Mach-O
+//! linker is not used: it ignores `-exported_symbols_list`, so every Rust symbol was exported,
+//! and it exports `__mh_dylib_header` and `___dso_handle`; ld64.lld applies rustc's list (only
+//! the fmi2 functions) and signs the arm64 slice ad hoc, as Apple silicon requires.
 
 use std::ffi::OsString;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+use crate::macos_sdk;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Platform {
@@ -107,6 +113,9 @@ struct Tools {
     rustc: PathBuf,
     mingw_gcc: PathBuf,
     lipo: PathBuf,
+    ld64_lld: PathBuf,
+    /// zig's text stub of macOS's libSystem, for ld64.lld.
+    libsystem_tbd: PathBuf,
     /// Prepended to PATH: cargo-zigbuild and zig, then the cross cargo and rustc.
     path: OsString,
 }
@@ -182,6 +191,15 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
     if lipo.is_none() {
         missing.push("llvm-lipo (apt package llvm)".to_string());
     }
+    let ld64_lld = match std::env::var("FMU_BUILD_LD64_LLD") {
+        Ok(l) => find(&l, &path),
+        Err(_) => ["ld64.lld-16", "ld64.lld"]
+            .iter()
+            .find_map(|n| find(n, &path)),
+    };
+    if ld64_lld.is_none() {
+        missing.push("ld64.lld-16, LLVM's Mach-O linker (apt package lld-16)".to_string());
+    }
     // rustc strips Apple binaries with `rust-objcopy` from PATH (rustup ships it, Debian's
     // Rust does not): LLVM's objcopy under that name. The arm64 slice's signature is checked
     // after it (binary_check).
@@ -205,16 +223,18 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
             tools_dir.display()
         ));
     }
-    let zig = Command::new(tools_dir.join("bin").join("python3"))
-        .args(["-m", "ziglang", "version"])
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !zig && find("zig", &path).is_none() {
-        missing.push(format!(
+    let libsystem_tbd = zig_lib_dir(&dirs.root, &tools_dir, &path)
+        .map(|d| d.join("libc").join("darwin").join("libSystem.tbd"));
+    match &libsystem_tbd {
+        None => missing.push(format!(
             "zig (PyPI package ziglang, in {})",
             tools_dir.display()
-        ));
+        )),
+        Some(t) if !t.is_file() => missing.push(format!(
+            "zig's stub of macOS's libSystem at {} (PyPI package ziglang)",
+            t.display()
+        )),
+        Some(_) => {}
     }
     if !missing.is_empty() {
         return Err(format!(
@@ -240,8 +260,41 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
         rustc,
         mingw_gcc: mingw_gcc.unwrap_or_default(),
         lipo: lipo.unwrap_or_default(),
+        ld64_lld: ld64_lld.unwrap_or_default(),
+        libsystem_tbd: libsystem_tbd.unwrap_or_default(),
         path,
     })
+}
+
+/// zig's library folder, from `zig env` (`.lib_dir = "..."`, relative to the folder it ran in):
+/// the ziglang of `tools_dir`, else a zig on PATH.
+fn zig_lib_dir(root: &Path, tools_dir: &Path, path: &OsString) -> Option<PathBuf> {
+    let mut venv = Command::new(tools_dir.join("bin").join("python3"));
+    venv.args(["-m", "ziglang", "env"]);
+    let on_path = find("zig", path).map(|z| {
+        let mut c = Command::new(z);
+        c.arg("env");
+        c
+    });
+    for mut cmd in std::iter::once(venv).chain(on_path) {
+        let Ok(out) = cmd.current_dir(root).output() else {
+            continue;
+        };
+        if !out.status.success() {
+            continue;
+        }
+        let text = String::from_utf8_lossy(&out.stdout);
+        // The value is the line's last quoted string (ZON and the older JSON alike).
+        let Some(line) = text.lines().find(|l| l.contains("lib_dir")) else {
+            continue;
+        };
+        let parts: Vec<&str> = line.split('"').collect();
+        let Some(dir) = parts.len().checked_sub(2).map(|i| parts[i]) else {
+            continue;
+        };
+        return Some(root.join(dir));
+    }
+    None
 }
 
 #[cfg(unix)]
@@ -285,6 +338,7 @@ fn cross_cargo(
         .env("CARGO_TARGET_DIR", cross_dir(dirs, platform))
         .env_remove("RUSTUP_TOOLCHAIN")
         .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .args(["--release", "--lib", "-p", "motion-stage"]);
     for t in targets {
         cmd.args(["--target", t]);
@@ -337,9 +391,25 @@ pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
         &tools.mingw_gcc,
     );
 
+    // macOS: ld64.lld with rustc's arguments for Apple's ld64 (linker flavor ld64.lld), the
+    // SDK stub as SDKROOT; the install name carries no build folder.
     let apple = ["x86_64-apple-darwin", "aarch64-apple-darwin"];
-    let mut apple_cmd = cross_cargo(&tools, dirs, Platform::Darwin64, true, &apple);
-    apple_cmd.arg(build_std);
+    let sdk = macos_sdk::write(
+        &dirs.target.join("cross").join("MacOSX.sdk"),
+        &tools.libsystem_tbd,
+    )?;
+    let mut apple_cmd = cross_cargo(&tools, dirs, Platform::Darwin64, false, &apple);
+    apple_cmd.arg(build_std).env("SDKROOT", &sdk);
+    let apple_flags = format!(
+        "-C linker-flavor=ld64.lld -C link-arg=-install_name -C link-arg=@rpath/{}",
+        Platform::Darwin64.lib_name()
+    );
+    for t in apple {
+        let var = t.to_uppercase().replace('-', "_");
+        apple_cmd
+            .env(format!("CARGO_TARGET_{var}_LINKER"), &tools.ld64_lld)
+            .env(format!("CARGO_TARGET_{var}_RUSTFLAGS"), &apple_flags);
+    }
 
     // Side by side: each ends in a single-threaded LTO step.
     run_all(vec![
@@ -348,7 +418,7 @@ pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
         (
             apple_cmd,
             format!(
-                "cargo zigbuild {build_std} --target {}",
+                "cargo build {build_std} --target {}",
                 apple.join(" --target ")
             ),
         ),

@@ -142,10 +142,18 @@ def pe_exports(path: Path) -> list[str]:
 
 
 def macho_exports(path: Path, arch: str) -> list[str]:
+    """The slice's external symbols (llvm-nm), which must equal its exports trie, the table the
+    dynamic loader reads (llvm-objdump --exports-trie)."""
     out = run([tool("llvm-nm", "llvm"), "--extern-only", "--defined-only", "--just-symbol-name",
                f"--arch={arch}", path])
     assert out.returncode == 0, out.stderr
-    return sorted(n[1:] if n.startswith("_") else n for n in out.stdout.split())
+    names = sorted(n[1:] if n.startswith("_") else n for n in out.stdout.split())
+    trie = run([tool("llvm-objdump", "llvm"), "--macho", "--exports-trie", f"--arch={arch}", path])
+    assert trie.returncode == 0, trie.stderr
+    exported = sorted(ln.split()[1].removeprefix("_") for ln in trie.stdout.splitlines()
+                      if re.match(r"0x[0-9A-Fa-f]+\s+\S+$", ln.strip()))
+    assert exported == names, (arch, sorted(set(exported) ^ set(names))[:20])
+    return names
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
@@ -157,6 +165,21 @@ def test_each_binary_exports_exactly_the_fmi2_functions(system):
         assert macho_exports(binary(system, "darwin64"), arch) == want, arch
 
 
+def macho_load_commands(dylib: Path, arch: str) -> list[tuple[str, str]]:
+    """(command, name) of each load command that names a library, read by llvm-objdump."""
+    out = run([tool("llvm-objdump", "llvm"), "--macho", "--private-headers", f"--arch={arch}",
+               dylib])
+    assert out.returncode == 0, out.stderr
+    found, cmd = [], None
+    for line in out.stdout.splitlines():
+        words = line.split()
+        if len(words) == 2 and words[0] == "cmd":
+            cmd = words[1]
+        elif len(words) >= 2 and words[0] == "name" and cmd and "DYLIB" in cmd:
+            found.append((cmd, words[1]))
+    return found
+
+
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_darwin64_is_universal_and_links_only_libsystem(system):
     dylib = binary(system, "darwin64")
@@ -165,10 +188,11 @@ def test_darwin64_is_universal_and_links_only_libsystem(system):
     assert "Architectures in the fat file" in info, info
     assert sorted(info.rsplit(":", 1)[1].split()) == ["arm64", "x86_64"], info
     for arch in ("x86_64", "arm64"):
-        out = run([tool("llvm-objdump", "llvm"), "--macho", "--dylibs-used", f"--arch={arch}", dylib])
-        assert out.returncode == 0, out.stderr
-        libs = [ln.split(" (")[0].strip() for ln in out.stdout.splitlines()[1:] if ln.strip()]
-        assert libs == ["/usr/lib/libSystem.B.dylib"], (arch, out.stdout)
+        cmds = macho_load_commands(dylib, arch)
+        # Its own install name, without the build machine's folders, and libSystem: no other
+        # library loaded, weakly loaded or re-exported.
+        assert cmds == [("LC_ID_DYLIB", "@rpath/libmotion_stage.dylib"),
+                        ("LC_LOAD_DYLIB", "/usr/lib/libSystem.B.dylib")], (arch, cmds)
 
 
 def macho_slices(data: bytes) -> dict[str, bytes]:
@@ -189,7 +213,8 @@ def code_signature_errors(macho: bytes) -> list[str]:
     of the code directory against the page's SHA-256. Empty when the signature is valid."""
     import hashlib
     import struct
-    magic, _, _, ncmds = struct.unpack_from("<IiiI", macho, 0)
+    # mach_header_64: magic, cputype, cpusubtype, filetype, ncmds, ...
+    magic, _, _, _, ncmds = struct.unpack_from("<IiiII", macho, 0)
     assert magic == 0xFEEDFACF, hex(magic)
     off, sig = 32, None
     for _ in range(ncmds):
@@ -239,6 +264,18 @@ def test_darwin64_arm64_slice_carries_a_valid_code_signature(system):
     assert code_signature_errors(bytes(broken)) == ["page 0 hash differs"]
 
 
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_multi_platform_fmu_passes_fmpy_and_fmutool_checks(system):
+    from fmpy.validation import validate_fmu
+    path = fmu_file(system)
+    with zipfile.ZipFile(path) as z:
+        assert {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")} == set(PLATFORMS)
+    assert validate_fmu(str(path)) == []
+    fmutool = Path(sys.executable).parent / "fmutool"
+    r = run([fmutool, "-input", path, "-check"], timeout=120)
+    assert r.returncode == 0 and "ERROR" not in r.stdout + r.stderr, r.stdout + r.stderr
+
+
 # ---------------------------------------------------------------------------------------------
 # fmu-build's own checks and failures.
 
@@ -281,10 +318,12 @@ def test_all_platforms_without_cross_tools_names_the_packages(tmp_path):
     r = fmu_build("--all-platforms", "--out-dir", out, env={
         "FMU_BUILD_MINGW_GCC": "/nonexistent/x86_64-w64-mingw32-gcc",
         "FMU_BUILD_LIPO": "/nonexistent/llvm-lipo",
+        "FMU_BUILD_LD64_LLD": "/nonexistent/ld64.lld-16",
         "FMU_BUILD_TOOLS": str(tmp_path / "no-tools"),
     })
     assert r.returncode != 0
-    for package in ("gcc-mingw-w64-x86-64", "apt package llvm", "cargo-zigbuild", "ziglang"):
+    for package in ("gcc-mingw-w64-x86-64", "apt package llvm", "apt package lld-16",
+                    "cargo-zigbuild", "ziglang"):
         assert package in r.stderr, (package, r.stderr)
     assert "scripts/platforms.sh" in r.stderr
     assert not out.exists() or not any(out.iterdir())
