@@ -26,8 +26,10 @@ for scenario in default limit_cycle; do
             if [[ $platform == linux64 ]]; then
                 "$T/master" "$T/beta/binaries/linux64/MotionStageBeta.so" "$guid" cs 0.001 10000 "$sets" "$outs" 2>&1 >/dev/null
             else
-                /usr/lib/wine/wine64 "$T/master.exe" "Z:${T//\//\\}\\beta\\binaries\\win64\\MotionStageBeta.dll" \
-                    "$guid" cs 0.001 10000 "$sets" "$outs" 2>&1 >/dev/null
+                # In $T: the DLL's imports are looked up in the current folder, where the
+                # bcryptprimitives stand-in is (LoadLibraryEx with an altered search path).
+                (cd "$T" && /usr/lib/wine/wine64 "$T/master.exe" "Z:${T//\//\\}\\beta\\binaries\\win64\\MotionStageBeta.dll" \
+                    "$guid" cs 0.001 10000 "$sets" "$outs" 2>&1 >/dev/null)
             fi
         done | tr -d '\r' | grep -o '[0-9.e+-]*$' | median > "$T/$scenario.$platform"
     done

@@ -13,6 +13,7 @@ pub mod analysis;
 #[allow(unsafe_code)]
 pub mod fmi2;
 pub mod instance;
+mod math;
 pub mod model;
 pub mod ode;
 pub mod solver;

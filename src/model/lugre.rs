@@ -6,6 +6,7 @@
 //! `f_f = sigma_0 z + sigma_1 z' + sigma_2 v`.
 
 use super::params::Params;
+use crate::math;
 
 /// The six friction parameters, copied out of [`Params`] so the hot path reads a small struct.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,7 +68,7 @@ impl LuGre {
     #[inline]
     fn stribeck(&self, v: f64) -> f64 {
         let r = self.ratio(v);
-        (-r * r).exp()
+        math::exp(-r * r)
     }
 
     /// `g(v)`: the steady bristle deflection at speed `|v|` (always > 0).
@@ -105,7 +106,7 @@ impl LuGre {
     fn r2_stribeck(&self, v: f64) -> (f64, f64) {
         let r = self.ratio(v);
         let r2 = r * r;
-        let e = (-r2).exp();
+        let e = math::exp(-r2);
         (if e > 0.0 { r2 * e } else { 0.0 }, e)
     }
 

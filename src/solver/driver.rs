@@ -2,6 +2,7 @@
 //! restarts, the first step size and the handling of failed trials.
 
 use super::*;
+use crate::math;
 use crate::ode::OdeSystem;
 
 impl<const N: usize> Integrator<N> {
@@ -145,7 +146,7 @@ impl<const N: usize> Integrator<N> {
         let h1 = if der12 <= 1e-15 || !der12.is_finite() {
             (h * 1e-3).max(1e-6)
         } else {
-            (0.01 / der12).powf(1.0 / order)
+            math::powf(0.01 / der12, 1.0 / order)
         };
         let h = (100.0 * h).min(h1).min(h_max);
         if h > 0.0 && h.is_finite() {

@@ -1,6 +1,7 @@
 //! A DOPRI5 step with its PI step size controller and the stiffness test of [`Method::Auto`].
 
 use super::*;
+use crate::math;
 use crate::ode::OdeSystem;
 
 impl<const N: usize> Integrator<N> {
@@ -30,9 +31,9 @@ impl<const N: usize> Integrator<N> {
         // The controller sits on the critical path from one step to the next: it takes the
         // logarithm of the squared error (no square root) and multiplies by the growth factor
         // `1/fac` (no division).
-        let ln_err = 0.5 * err_sq.ln();
+        let ln_err = 0.5 * math::ln(err_sq);
         if err_sq <= 1.0 {
-            let growth = (SAFE * (PI_BETA * self.err_old.ln() - PI_EXPO * ln_err).exp())
+            let growth = (SAFE * math::exp(PI_BETA * math::ln(self.err_old) - PI_EXPO * ln_err))
                 .clamp(FAC_MIN, FAC_MAX);
             let mut h_new = h * growth;
             if self.rejected_last {
@@ -69,7 +70,7 @@ impl<const N: usize> Integrator<N> {
         } else {
             // A trial across a kink has an error of order h^2, not h^5: shrink for that.
             let expo = if tr.smooth { PI_EXPO } else { KINK_EXPO };
-            self.h = h * FAC_MIN.max(SAFE * (-expo * ln_err).exp());
+            self.h = h * FAC_MIN.max(SAFE * math::exp(-expo * ln_err));
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
             Ok(false)

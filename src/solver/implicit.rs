@@ -3,6 +3,7 @@
 use nalgebra::SVector;
 
 use super::*;
+use crate::math;
 use crate::ode::OdeSystem;
 
 impl<const N: usize> Integrator<N> {
@@ -39,13 +40,13 @@ impl<const N: usize> Integrator<N> {
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac = (err.powf(rodas5p::ERR_EXPO) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        let fac = (math::powf(err, rodas5p::ERR_EXPO) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
             self.h = if tr.smooth {
                 h / fac
             } else {
                 // Across a kink the error is of order h^2, not h^5: shrink for that.
-                h * (SAFE * err.powf(-KINK_EXPO)).max(1.0 / R_FAC_MAX)
+                h * (SAFE * math::powf(err, -KINK_EXPO)).max(1.0 / R_FAC_MAX)
             };
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
@@ -105,7 +106,8 @@ impl<const N: usize> Integrator<N> {
         } = *step;
         let mut fac = fac;
         if !self.first_step {
-            let pred = (self.h_old / h) * (err * err / self.err_old).powf(rodas5p::ERR_EXPO) / SAFE;
+            let pred =
+                (self.h_old / h) * math::powf(err * err / self.err_old, rodas5p::ERR_EXPO) / SAFE;
             fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
         }
         let mut h_new = h / fac;

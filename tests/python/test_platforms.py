@@ -369,7 +369,7 @@ class Masters:
         r = run([MINGW_GCC, "-O2", "-std=c99", "-Wall", "-Werror", "-D__USE_MINGW_ANSI_STDIO=1",
                  "-o", self.windows, MASTER_SRC / "master.c"])
         assert r.returncode == 0, r.stderr
-        # Test-only stand-in for bcryptprimitives.dll, which Wine 8 lacks; found next to the exe.
+        # Test-only stand-in for bcryptprimitives.dll, which Wine 8 lacks; the masters run in tmp.
         r = run([MINGW_GCC, "-O2", "-shared", "-o", tmp / "bcryptprimitives.dll",
                  MASTER_SRC / "bcryptprimitives.c", MASTER_SRC / "bcryptprimitives.def",
                  "-ladvapi32"])
@@ -395,7 +395,10 @@ class Masters:
                    *extra]
         else:
             cmd = [self.linux, lib, guid, mode, repr(h), str(n), sets, outs, *extra]
-        r = run(cmd, env=env, timeout=900)
+        # The master loads the DLL with LOAD_WITH_ALTERED_SEARCH_PATH: its imports are looked up
+        # in the DLL's folder, the system folders, then the current folder (not the exe's), so
+        # the stand-in bcryptprimitives.dll is found through the current folder.
+        r = run(cmd, env=env, timeout=900, cwd=self.tmp)
         assert r.returncode == 0, (platform, r.returncode, r.stderr[-2000:])
         rows = np.array([[float(x) for x in ln.split()] for ln in r.stdout.splitlines()])
         assert rows.shape[1] == 1 + len(OUTPUTS[system]), rows.shape
