@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The one test command: Rust formatting, lints and tests, the FMUs, then the Python suite.
-# Needs Rust (cargo), Python 3.11 with venv, and apt (for libtbb12, which ecospy loads).
+# The one test command: Rust formatting, lints and tests, the FMUs (native, then all platforms),
+# then the Python suite. Needs Rust (cargo), Python 3.11 with venv, and apt (libtbb12, which
+# ecospy loads, and the cross tools and Wine that scripts/platforms.sh installs).
 set -euo pipefail
 
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -22,6 +23,22 @@ cargo run --release -p fmu-build
 for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
+
+# The FMUs with all three platforms (scripts/platforms.sh installs the cross tools and Wine,
+# then runs fmu-build --all-platforms): they replace the native ones in target/fmu, so every
+# Python suite below runs on the glibc 2.17 linux64 binary, and test_platforms.py checks the
+# win64 and darwin64 binaries. MOTION_STAGE_PLATFORMS=0 keeps the native FMUs and skips
+# test_platforms.py.
+pytest_skip=()
+if [[ ${MOTION_STAGE_PLATFORMS:-1} == 0 ]]; then
+    step "platform FMUs: skipped (MOTION_STAGE_PLATFORMS=0)"
+    pytest_skip=(--ignore=tests/python/test_platforms.py)
+else
+    step "platform FMUs: bash scripts/platforms.sh --with-wine"
+    platforms_start=$(date +%s)
+    bash scripts/platforms.sh --with-wine
+    echo "platform build: $(( $(date +%s) - platforms_start )) s"
+fi
 
 step "Python environment (.venv from tests/python/requirements.txt)"
 source scripts/venv.sh
@@ -53,8 +70,7 @@ fi
 step "pytest tests/python"
 # pytest exits 5 when it collects no tests: that counts as a failure here, like any non-zero code.
 set +e
-# test_platforms.py needs the all-platform FMUs (bash scripts/platforms.sh --with-wine, README).
-.venv/bin/python -m pytest tests/python -q --ignore=tests/python/test_platforms.py
+.venv/bin/python -m pytest tests/python -q "${pytest_skip[@]}"
 rc=$?
 set -e
 if [[ $rc -eq 5 ]]; then
