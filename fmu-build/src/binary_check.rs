@@ -60,17 +60,28 @@ pub const FMI2_FUNCTIONS: [&str; 44] = [
 /// The macOS libraries the library may link: the system library only.
 const DARWIN_LIBRARIES: [&str; 1] = ["/usr/lib/libSystem.B.dylib"];
 
-/// Checks `data`, the binary for `platform`; `what` names it in the errors.
+/// Checks `data`, the FMI 2.0 binary for `platform`; `what` names it in the errors.
 pub fn check_binary(platform: Platform, data: &[u8], what: &str) -> Result<(), String> {
+    check_binary_of(platform, data, what, &FMI2_FUNCTIONS)
+}
+
+/// As [`check_binary`], for a binary that must export exactly `functions`.
+pub fn check_binary_of(
+    platform: Platform,
+    data: &[u8],
+    what: &str,
+    functions: &[&str],
+) -> Result<(), String> {
+    let f = functions;
     match platform {
-        Platform::Linux64 => check_single(data, BinaryFormat::Elf, Architecture::X86_64, what),
-        Platform::Win64 => check_single(data, BinaryFormat::Pe, Architecture::X86_64, what),
-        Platform::Darwin64 => check_universal(data, what),
+        Platform::Linux64 => check_single(data, BinaryFormat::Elf, Architecture::X86_64, what, f),
+        Platform::Win64 => check_single(data, BinaryFormat::Pe, Architecture::X86_64, what, f),
+        Platform::Darwin64 => check_universal(data, what, f),
     }
 }
 
 /// A universal Mach-O with exactly an x86_64 and an arm64 slice, each checked on its own.
-fn check_universal(data: &[u8], what: &str) -> Result<(), String> {
+fn check_universal(data: &[u8], what: &str, functions: &[&str]) -> Result<(), String> {
     let fat = MachOFatFile32::parse(data)
         .map_err(|e| format!("{what}: not a universal (fat) Mach-O library: {e}"))?;
     let mut arches: Vec<Architecture> = Vec::new();
@@ -84,6 +95,7 @@ fn check_universal(data: &[u8], what: &str) -> Result<(), String> {
             BinaryFormat::MachO,
             a,
             &format!("{what} ({a:?} slice)"),
+            functions,
         )?;
         if a == Architecture::Aarch64 {
             check_code_signature(slice, &format!("{what} (arm64 slice)"))?;
@@ -105,6 +117,7 @@ fn check_single(
     format: BinaryFormat,
     arch: Architecture,
     what: &str,
+    functions: &[&str],
 ) -> Result<(), String> {
     let file = object::File::parse(data).map_err(|e| format!("{what}: unreadable binary: {e}"))?;
     if file.format() != format || file.architecture() != arch {
@@ -118,7 +131,7 @@ fn check_single(
         return Err(format!("{what}: carries debug information (not stripped)"));
     }
     let names = exported_names(&file, what)?;
-    compare_exports(&names, what)?;
+    compare_exports_of(&names, what, functions)?;
     if format == BinaryFormat::MachO {
         let libs = file
             .import_libraries()
@@ -225,24 +238,31 @@ fn exported_names(file: &object::File, what: &str) -> Result<Vec<String>, String
 }
 
 /// Exactly the FMI 2.0 functions, each once, and nothing else.
+#[cfg(test)]
 pub fn compare_exports(names: &[String], what: &str) -> Result<(), String> {
-    let missing: Vec<&str> = FMI2_FUNCTIONS
+    compare_exports_of(names, what, &FMI2_FUNCTIONS)
+}
+
+/// Whether `names` are exactly `functions`, each once.
+pub fn compare_exports_of(names: &[String], what: &str, functions: &[&str]) -> Result<(), String> {
+    let missing: Vec<&str> = functions
         .iter()
         .copied()
         .filter(|f| !names.iter().any(|n| n == f))
         .collect();
     let extra: Vec<&String> = names
         .iter()
-        .filter(|n| !FMI2_FUNCTIONS.contains(&n.as_str()))
+        .filter(|n| !functions.contains(&n.as_str()))
         .collect();
     let mut dup = names.to_vec();
     dup.dedup();
     if !missing.is_empty() || !extra.is_empty() || dup.len() != names.len() {
         return Err(format!(
-            "{what}: exports {} symbols, expected the {} fmi2 functions; missing {missing:?}, \
+            "{what}: exports {} symbols, expected the {} {} functions; missing {missing:?}, \
              not allowed {extra:?}",
             names.len(),
-            FMI2_FUNCTIONS.len()
+            functions.len(),
+            functions.first().map_or("", |f| &f[..4])
         ));
     }
     Ok(())

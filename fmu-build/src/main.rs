@@ -1,9 +1,12 @@
-//! Builds `target/fmu/MotionStageAlpha.fmu` and `target/fmu/MotionStageBeta.fmu`: the release
-//! library, both model descriptions (also written to `modelDescription/`), the documentation,
-//! and a check of each archive and of each binary in it.
+//! Builds `target/fmu/MotionStageAlpha.fmu` and `target/fmu/MotionStageBeta.fmu` (FMI 2.0) and
+//! `target/fmu/fmi3/MotionStageAlpha.fmu` and `target/fmu/fmi3/MotionStageBeta.fmu` (FMI 3.0):
+//! the release library of each version, the model descriptions (also written to
+//! `modelDescription/` and `modelDescription/fmi3/`), the documentation, and a check of each
+//! archive and of each binary in it.
 //!
 //! `fmu-build` packs the native platform's binary; `fmu-build --all-platforms` packs linux64,
-//! win64 and darwin64 (see `platforms.rs`); `--out-dir DIR` writes the FMUs elsewhere;
+//! win64 and darwin64 (see `platforms.rs`) into the FMI 2.0 FMUs (the FMI 3.0 ones carry the
+//! native binary only); `--out-dir DIR` writes the FMUs elsewhere (FMI 3.0 in `DIR/fmi3`);
 //! `--check-binary PLATFORM FILE` only checks one binary.
 
 mod binary_check;
@@ -16,13 +19,65 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use motion_stage::instance::documentation::index_html;
-use motion_stage::instance::model_description::{model_description_xml, model_identifier};
+use motion_stage::instance::model_description::{
+    model_description_xml, model_description_xml3, model_identifier,
+};
 use motion_stage::model::System;
 
-use binary_check::check_binary;
+use binary_check::{check_binary, check_binary_of, FMI2_FUNCTIONS};
 use platforms::{Dirs, Platform};
 
 const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
+
+/// The FMI version of an FMU: its model description, binary folders, exports and place.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fmi {
+    V2,
+    V3,
+}
+
+impl Fmi {
+    /// The library's cargo feature with this version's C interface.
+    fn feature(self) -> &'static str {
+        match self {
+            Fmi::V2 => "fmi2",
+            Fmi::V3 => "fmi3",
+        }
+    }
+
+    fn xml(self, system: System) -> String {
+        match self {
+            Fmi::V2 => model_description_xml(system),
+            Fmi::V3 => model_description_xml3(system),
+        }
+    }
+
+    fn functions(self) -> &'static [&'static str] {
+        match self {
+            Fmi::V2 => &FMI2_FUNCTIONS,
+            Fmi::V3 => &motion_stage::fmi3::FMI3_FUNCTIONS,
+        }
+    }
+
+    /// The folders under `binaries/` of a platform's binary (FMI 3.0 names one per
+    /// architecture: the universal macOS library goes into both).
+    fn folders(self, platform: Platform) -> Vec<&'static str> {
+        match (self, platform) {
+            (Fmi::V2, p) => vec![p.folder()],
+            (Fmi::V3, Platform::Linux64) => vec!["x86_64-linux"],
+            (Fmi::V3, Platform::Win64) => vec!["x86_64-windows"],
+            (Fmi::V3, Platform::Darwin64) => vec!["aarch64-darwin", "x86_64-darwin"],
+        }
+    }
+
+    /// The subfolder of `modelDescription/` and of the FMU folder.
+    fn subdir(self) -> &'static str {
+        match self {
+            Fmi::V2 => "",
+            Fmi::V3 => "fmi3",
+        }
+    }
+}
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -37,26 +92,62 @@ fn target_dir(root: &Path) -> PathBuf {
         .unwrap_or_else(|| root.join("target"))
 }
 
-fn entry_name(system: System, platform: Platform) -> String {
-    format!(
-        "binaries/{}/{}.{}",
-        platform.folder(),
-        model_identifier(system),
-        platform.ext()
-    )
+fn entry_names(fmi: Fmi, system: System, platform: Platform) -> Vec<String> {
+    fmi.folders(platform)
+        .into_iter()
+        .map(|folder| {
+            format!(
+                "binaries/{folder}/{}.{}",
+                model_identifier(system),
+                platform.ext()
+            )
+        })
+        .collect()
+}
+
+/// The documentation's platform section and, for FMI 3.0, what differs from FMI 2.0.
+fn platform_notes(fmi: Fmi, libs: &[(Platform, Vec<u8>)]) -> String {
+    let platforms: Vec<Platform> = libs.iter().map(|(p, _)| *p).collect();
+    match fmi {
+        Fmi::V2 => docs_assets::platforms_html(&platforms),
+        Fmi::V3 => {
+            let mut rows = String::new();
+            for p in &platforms {
+                for folder in fmi.folders(*p) {
+                    rows += &format!(
+                        "<tr><td><code>binaries/{folder}</code></td><td>{}</td></tr>\n",
+                        p.description()
+                    );
+                }
+            }
+            format!(
+                "<h2 id=\"fmi3\">FMI 3.0</h2>\n<p>This is the FMI 3.0 form of the FMU, from the \
+                 same core and variable table as the FMI 2.0 one: the Reals are Float64, the \
+                 enumerations Int64 (<code>fmi3GetInt64</code> / <code>fmi3SetInt64</code>), the \
+                 Integer forms of the options Int32; the independent variable <code>time</code> \
+                 has value reference 0. Co-Simulation has no Event Mode and no intermediate \
+                 update (inputs are held over a communication step); fmi3DoStep never returns \
+                 early. Directional and adjoint derivatives come from the analytic Jacobian. \
+                 No clocks, no Scheduled Execution, no structural parameters.</p>\n\
+                 <h2 id=\"platforms\">Platforms</h2>\n<p>Binaries in this FMU:</p>\n<table>\n\
+                 <tr><th>folder</th><th>runs on</th></tr>\n{rows}</table>\n"
+            )
+        }
+    }
 }
 
 /// Writes the archive to `out` through a temporary file in the same folder, renamed only once
 /// the archive is complete and checked: a failure never leaves a half-written FMU.
 fn write_fmu(
     out: &Path,
+    fmi: Fmi,
     system: System,
     xml: &str,
     libs: &[(Platform, Vec<u8>)],
 ) -> Result<(), String> {
     let tmp = out.with_extension("fmu.part");
-    let result = write_zip(&tmp, system, xml, libs)
-        .and_then(|_| check_fmu(&tmp, system, xml, libs))
+    let result = write_zip(&tmp, fmi, system, xml, libs)
+        .and_then(|_| check_fmu(&tmp, fmi, system, xml, libs))
         .and_then(|_| {
             fs::rename(&tmp, out)
                 .map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), out.display()))
@@ -69,6 +160,7 @@ fn write_fmu(
 
 fn write_zip(
     out: &Path,
+    fmi: Fmi,
     system: System,
     xml: &str,
     libs: &[(Platform, Vec<u8>)],
@@ -79,13 +171,18 @@ fn write_zip(
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .compression_level(Some(9));
-    let platforms: Vec<Platform> = libs.iter().map(|(p, _)| *p).collect();
-    let figures = docs_assets::figures_html(system == System::Beta)
-        + &docs_assets::platforms_html(&platforms);
-    let html = index_html(system, &figures);
+    let figures = docs_assets::figures_html(system == System::Beta) + &platform_notes(fmi, libs);
+    let html = match fmi {
+        Fmi::V2 => index_html(system, &figures),
+        Fmi::V3 => {
+            motion_stage::instance::v3::fmi3_text(&index_html(system, &figures)).into_owned()
+        }
+    };
     let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
     for (platform, lib) in libs {
-        entries.push((entry_name(system, *platform), lib));
+        for name in entry_names(fmi, system, *platform) {
+            entries.push((name, lib));
+        }
     }
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     for (name, data) in entries {
@@ -103,6 +200,7 @@ fn write_zip(
 /// to the built one and passing [`check_binary`].
 fn check_fmu(
     path: &Path,
+    fmi: Fmi,
     system: System,
     xml: &str,
     libs: &[(Platform, Vec<u8>)],
@@ -117,7 +215,7 @@ fn check_fmu(
         "documentation/index.html".to_string(),
         "modelDescription.xml".to_string(),
     ];
-    expected.extend(libs.iter().map(|(p, _)| entry_name(system, *p)));
+    expected.extend(libs.iter().flat_map(|(p, _)| entry_names(fmi, system, *p)));
     expected.sort();
     if names != expected {
         return Err(format!(
@@ -145,19 +243,21 @@ fn check_fmu(
         return Err(format!("{}: modelIdentifier {id} missing", path.display()));
     }
     for (platform, lib) in libs {
-        let name = entry_name(system, *platform);
-        let mut data = Vec::new();
-        zip.by_name(&name)
-            .map_err(|e| e.to_string())?
-            .read_to_end(&mut data)
-            .map_err(|e| format!("{}: cannot read {name}: {e}", path.display()))?;
-        if &data != lib {
-            return Err(format!(
-                "{}: {name} differs from the built one",
-                path.display()
-            ));
+        for name in entry_names(fmi, system, *platform) {
+            let mut data = Vec::new();
+            zip.by_name(&name)
+                .map_err(|e| e.to_string())?
+                .read_to_end(&mut data)
+                .map_err(|e| format!("{}: cannot read {name}: {e}", path.display()))?;
+            if &data != lib {
+                return Err(format!(
+                    "{}: {name} differs from the built one",
+                    path.display()
+                ));
+            }
+            let what = format!("{}: {name}", path.display());
+            check_binary_of(*platform, &data, &what, fmi.functions())?;
         }
-        check_binary(*platform, &data, &format!("{}: {name}", path.display()))?;
     }
     Ok(())
 }
@@ -218,14 +318,16 @@ fn run() -> Result<(), String> {
         return Ok(());
     }
     let root = workspace_root();
-    let xml_dir = root.join("modelDescription");
-    fs::create_dir_all(&xml_dir)
-        .map_err(|e| format!("cannot create {}: {e}", xml_dir.display()))?;
-    for system in SYSTEMS {
-        let path = xml_dir.join(format!("{}.xml", model_identifier(system)));
-        fs::write(&path, model_description_xml(system))
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        println!("wrote {}", path.display());
+    for fmi in [Fmi::V2, Fmi::V3] {
+        let xml_dir = root.join("modelDescription").join(fmi.subdir());
+        fs::create_dir_all(&xml_dir)
+            .map_err(|e| format!("cannot create {}: {e}", xml_dir.display()))?;
+        for system in SYSTEMS {
+            let path = xml_dir.join(format!("{}.xml", model_identifier(system)));
+            fs::write(&path, fmi.xml(system))
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            println!("wrote {}", path.display());
+        }
     }
     if args.xml_only {
         return Ok(());
@@ -238,7 +340,7 @@ fn run() -> Result<(), String> {
     let libs = if args.all_platforms {
         platforms::build_all(&dirs)?
     } else {
-        vec![platforms::build_native(&dirs)?]
+        vec![platforms::build_native(&dirs, Fmi::V2.feature())?]
     };
     for (platform, lib) in &libs {
         check_binary(
@@ -247,21 +349,29 @@ fn run() -> Result<(), String> {
             &format!("built {} binary", platform.folder()),
         )?;
     }
-    let fmu_dir = args.out_dir.unwrap_or_else(|| dirs.target.join("fmu"));
-    fs::create_dir_all(&fmu_dir)
-        .map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
-    for system in SYSTEMS {
-        let xml = model_description_xml(system);
-        let out = fmu_dir.join(format!("{}.fmu", model_identifier(system)));
-        write_fmu(&out, system, &xml, &libs)?;
-        let size = fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-        let folders: Vec<&str> = libs.iter().map(|(p, _)| p.folder()).collect();
-        println!(
-            "wrote {} ({}, {:.2} MB)",
-            out.display(),
-            folders.join(", "),
-            size as f64 / 1e6
-        );
+    let libs3 = vec![platforms::build_native(&dirs, Fmi::V3.feature())?];
+    for (platform, lib) in &libs3 {
+        let what = format!("built FMI 3.0 {} binary", platform.folder());
+        check_binary_of(*platform, lib, &what, Fmi::V3.functions())?;
+    }
+    let fmu_root = args.out_dir.unwrap_or_else(|| dirs.target.join("fmu"));
+    for (fmi, libs) in [(Fmi::V2, &libs), (Fmi::V3, &libs3)] {
+        let fmu_dir = fmu_root.join(fmi.subdir());
+        fs::create_dir_all(&fmu_dir)
+            .map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
+        for system in SYSTEMS {
+            let xml = fmi.xml(system);
+            let out = fmu_dir.join(format!("{}.fmu", model_identifier(system)));
+            write_fmu(&out, fmi, system, &xml, libs)?;
+            let size = fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+            let folders: Vec<&str> = libs.iter().flat_map(|(p, _)| fmi.folders(*p)).collect();
+            println!(
+                "wrote {} ({}, {:.2} MB)",
+                out.display(),
+                folders.join(", "),
+                size as f64 / 1e6
+            );
+        }
     }
     Ok(())
 }
@@ -295,25 +405,26 @@ mod tests {
         let xml = model_description_xml(System::Beta);
         let p = tmp("beta.fmu");
         let libs = fake(&[Platform::Linux64]);
-        write_zip(&p, System::Beta, &xml, &libs).unwrap();
+        write_zip(&p, Fmi::V2, System::Beta, &xml, &libs).unwrap();
         // Checked as the other model, with another platform set or description: each is an error.
         let e = check_fmu(
             &p,
+            Fmi::V2,
             System::Alpha,
             &model_description_xml(System::Alpha),
             &libs,
         );
         assert!(e.unwrap_err().contains("MotionStageAlpha.so"));
-        let e = check_fmu(&p, System::Beta, &xml, &fake(&platforms::ALL)).unwrap_err();
+        let e = check_fmu(&p, Fmi::V2, System::Beta, &xml, &fake(&platforms::ALL)).unwrap_err();
         assert!(e.contains("binaries/win64/MotionStageBeta.dll"), "{e}");
-        let e = check_fmu(&p, System::Beta, "<x/>", &libs).unwrap_err();
+        let e = check_fmu(&p, Fmi::V2, System::Beta, "<x/>", &libs).unwrap_err();
         assert!(e.contains("differs"));
         // The right layout reaches the binary check, which rejects the fake library.
-        let e = check_fmu(&p, System::Beta, &xml, &libs).unwrap_err();
+        let e = check_fmu(&p, Fmi::V2, System::Beta, &xml, &libs).unwrap_err();
         assert!(e.contains("unreadable binary"), "{e}");
         let junk = tmp("junk.fmu");
         fs::write(&junk, b"not a zip").unwrap();
-        assert!(check_fmu(&junk, System::Beta, &xml, &libs)
+        assert!(check_fmu(&junk, Fmi::V2, System::Beta, &xml, &libs)
             .unwrap_err()
             .contains("not a zip"));
     }
@@ -322,7 +433,7 @@ mod tests {
     fn every_platform_is_packed_under_its_folder() {
         let xml = model_description_xml(System::Alpha);
         let p = tmp("all.fmu");
-        write_zip(&p, System::Alpha, &xml, &fake(&platforms::ALL)).unwrap();
+        write_zip(&p, Fmi::V2, System::Alpha, &xml, &fake(&platforms::ALL)).unwrap();
         let mut zip = zip::ZipArchive::new(fs::File::open(&p).unwrap()).unwrap();
         let mut html = String::new();
         zip.by_name("documentation/index.html")
@@ -355,11 +466,18 @@ mod tests {
         let xml = model_description_xml(System::Alpha);
         let out = tmp("failed.fmu");
         let _ = fs::remove_file(&out);
-        assert!(write_fmu(&out, System::Alpha, &xml, &fake(&[Platform::Linux64])).is_err());
+        assert!(write_fmu(
+            &out,
+            Fmi::V2,
+            System::Alpha,
+            &xml,
+            &fake(&[Platform::Linux64])
+        )
+        .is_err());
         assert!(!out.exists());
         assert!(!out.with_extension("fmu.part").exists());
         fs::write(&out, b"previous").unwrap();
-        assert!(write_fmu(&out, System::Alpha, &xml, &fake(&platforms::ALL)).is_err());
+        assert!(write_fmu(&out, Fmi::V2, System::Alpha, &xml, &fake(&platforms::ALL)).is_err());
         assert_eq!(fs::read(&out).unwrap(), b"previous");
         assert!(!out.with_extension("fmu.part").exists());
     }

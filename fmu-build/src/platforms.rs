@@ -89,14 +89,24 @@ fn read(path: &Path) -> Result<Vec<u8>, String> {
     fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
 
-/// The native library, built by the cargo running fmu-build (as before `--all-platforms`).
-pub fn build_native(dirs: &Dirs) -> Result<(Platform, Vec<u8>), String> {
+/// The native library, built by the cargo running fmu-build (as before `--all-platforms`),
+/// with the C interface of `feature` only (`fmi2` or `fmi3`).
+pub fn build_native(dirs: &Dirs, feature: &str) -> Result<(Platform, Vec<u8>), String> {
     let platform = Platform::native()?;
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(&dirs.root)
-        .args(["build", "--release", "--lib", "-p", "motion-stage"]);
-    run(cmd, "cargo build --release --lib -p motion-stage")?;
+    let args = [
+        "build",
+        "--release",
+        "--lib",
+        "-p",
+        "motion-stage",
+        "--no-default-features",
+        "--features",
+        feature,
+    ];
+    cmd.current_dir(&dirs.root).args(args);
+    run(cmd, &format!("cargo {}", args.join(" ")))?;
     let lib = read(&dirs.target.join("release").join(platform.lib_name()))?;
     Ok((platform, lib))
 }
@@ -285,7 +295,9 @@ fn cross_cargo(
         .env("CARGO_TARGET_DIR", cross_dir(dirs, platform))
         .env_remove("RUSTUP_TOOLCHAIN")
         .env_remove("RUSTFLAGS")
-        .args(["--release", "--lib", "-p", "motion-stage"]);
+        // The FMI 2.0 binaries: only that interface's exports.
+        .args(["--release", "--lib", "-p", "motion-stage"])
+        .args(["--no-default-features", "--features", "fmi2"]);
     for t in targets {
         cmd.args(["--target", t]);
     }

@@ -6,6 +6,7 @@ pub mod core;
 pub mod documentation;
 pub mod fmu_state;
 pub mod model_description;
+pub mod v3;
 pub mod variables;
 
 use serde::{Deserialize, Serialize};

@@ -12,9 +12,12 @@ use crate::ode::OdeSystem;
 
 mod render;
 mod schema;
+mod schema3;
 
 use render::render;
 pub use render::start_values;
+use render::v3::render3;
+pub use render::v3::VR_TIME;
 
 /// `MotionStageAlpha` / `MotionStageBeta`: the model name and the library's file name.
 pub fn model_identifier(system: System) -> &'static str {
@@ -62,8 +65,30 @@ pub fn guid(system: System) -> &'static str {
     cell.get_or_init(|| compute_guid(system))
 }
 
+/// The FMI 3.0 model description of `system` as XML text.
+pub fn model_description_xml3(system: System) -> String {
+    render3(system, instantiation_token(system))
+}
+
+/// The FMI 3.0 `instantiationToken` of `system`, derived like the FMI 2.0 GUID: `{8-4-4-4-12}`
+/// hex digits of SHA-256(FMI 3.0 XML with `instantiationToken=""`).
+pub fn instantiation_token(system: System) -> &'static str {
+    static ALPHA: OnceLock<String> = OnceLock::new();
+    static BETA: OnceLock<String> = OnceLock::new();
+    let cell = match system {
+        System::Alpha => &ALPHA,
+        System::Beta => &BETA,
+    };
+    cell.get_or_init(|| uuid_of(&render3(system, "")))
+}
+
 fn compute_guid(system: System) -> String {
-    let digest = Sha256::digest(render(system, "").as_bytes());
+    uuid_of(&render(system, ""))
+}
+
+/// `{8-4-4-4-12}` hex digits of the SHA-256 of `text`.
+fn uuid_of(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
     let mut b = [0u8; 16];
     b.copy_from_slice(&digest[..16]);
     // Version 8 (custom) and the RFC 4122 variant, so the text is a well-formed UUID.

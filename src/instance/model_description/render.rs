@@ -13,6 +13,9 @@ use crate::instance::variables::{
 use crate::instance::{AnyCore, FmuType};
 use crate::model::{InputVar, StageModel, StateVar, System};
 
+/// The FMI 3.0 model description from the same tables.
+pub(super) mod v3;
+
 /// `(name, base-unit exponents kg/m/s, display units)`.
 type UnitRow = (&'static str, [i32; 3], &'static [(&'static str, f64)]);
 
