@@ -19,7 +19,8 @@ cargo test --workspace
 
 step "cargo run --release -p fmu-build"
 cargo run --release -p fmu-build
-for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu; do
+for f in target/fmu/MotionStageAlpha.fmu target/fmu/MotionStageBeta.fmu \
+         target/fmu/fmi3/MotionStageAlpha.fmu target/fmu/fmi3/MotionStageBeta.fmu; do
     [[ -f "$f" ]] || { echo "missing $f after fmu-build" >&2; exit 1; }
 done
 
