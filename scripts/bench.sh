@@ -8,7 +8,8 @@
 # Environment: BENCH_REPS (least timed runs, default 5), BENCH_FULL=1 (every scenario and every
 # tolerance for every SciPy method), BENCH_SCENARIOS=a,b (only these), BENCH_SLOW_S (default 5),
 # BENCH_LIMIT_S (default 30), BENCH_VENV (default .venv-bench), BENCH_SKIP=e,f (skip groups;
-# g is the masters that set values before every step, `fmu_cs_native --masters`).
+# g is the masters that set values before every step, `fmu_cs_native --masters`; h the FMI 3.0
+# library against the FMI 2.0 one in the native loop, `fmu3_vs_fmu2`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -54,6 +55,7 @@ cd benchmarks/python
 if run_group a; then step "a: Rust API"; "$BIN/rust_api"; fi
 if run_group b; then step "b: FMU Co-Simulation, native C loop (dlopen)"; "$BIN/fmu_cs_native"; fi
 if run_group g; then step "g: masters setting values before every doStep (beta)"; "$BIN/fmu_cs_native" --masters; fi
+if run_group h; then step "h: FMI 3.0 against FMI 2.0, native C loop at 1 kHz"; "$BIN/fmu3_vs_fmu2"; fi
 if run_group f; then step "f: diffsol"; "$BIN/examples/diffsol_runs"; fi
 if run_group c; then step "c: FMPy Co-Simulation"; "$PY" fmpy_runs.py c; fi
 if run_group d; then step "d: FMPy Model Exchange + CVode"; "$PY" fmpy_runs.py d; fi

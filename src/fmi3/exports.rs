@@ -160,6 +160,14 @@ unsafe fn out_ptr<'a, T>(
     Ok(unsafe { &mut *p })
 }
 
+/// The error of a call with NULL output arguments (`(name, is NULL)`), off the fast path.
+#[cold]
+fn null_output(inst: &Instance, fname: &str, args: &[(&str, bool)]) -> Status {
+    let null: Vec<&str> = args.iter().filter(|a| a.1).map(|a| a.0).collect();
+    inst.log_error(&format!("{fname}: {} is NULL", null.join(", ")));
+    Status::Error
+}
+
 macro_rules! tri {
     ($e:expr) => {
         match $e {
@@ -1157,15 +1165,32 @@ pub unsafe extern "C" fn fmi3DoStep(
 ) -> fmi3Status {
     const F: &str = "fmi3DoStep";
     guard(instance, F, |inst| {
-        let ev = tri!(unsafe { out_ptr(inst, F, "eventHandlingNeeded", eventHandlingNeeded) });
-        let term = tri!(unsafe { out_ptr(inst, F, "terminateSimulation", terminateSimulation) });
-        let early = tri!(unsafe { out_ptr(inst, F, "earlyReturn", earlyReturn) });
-        let last = tri!(unsafe { out_ptr(inst, F, "lastSuccessfulTime", lastSuccessfulTime) });
+        // One test for the four output pointers on the path of every step; the message names
+        // the NULL one.
+        if eventHandlingNeeded.is_null()
+            || terminateSimulation.is_null()
+            || earlyReturn.is_null()
+            || lastSuccessfulTime.is_null()
+        {
+            return null_output(
+                inst,
+                F,
+                &[
+                    ("eventHandlingNeeded", eventHandlingNeeded.is_null()),
+                    ("terminateSimulation", terminateSimulation.is_null()),
+                    ("earlyReturn", earlyReturn.is_null()),
+                    ("lastSuccessfulTime", lastSuccessfulTime.is_null()),
+                ],
+            );
+        }
         let (s, t) = inst.do_step3(currentCommunicationPoint, communicationStepSize);
-        *ev = fmi3False;
-        *term = fmi3False;
-        *early = fmi3False;
-        *last = t;
+        // SAFETY: non-NULL output arguments point to writable values of their types.
+        unsafe {
+            *eventHandlingNeeded = fmi3False;
+            *terminateSimulation = fmi3False;
+            *earlyReturn = fmi3False;
+            *lastSuccessfulTime = t;
+        }
         s
     })
 }

@@ -270,6 +270,17 @@ impl Instance {
 
     // ----- values --------------------------------------------------------------------------
 
+    /// One value per value reference: every variable of this FMU is a scalar.
+    fn check_count(n_vrs: usize, n_values: usize) -> Result<(), String> {
+        if n_values == n_vrs {
+            return Ok(());
+        }
+        Err(format!(
+            "nValues = {n_values} but nValueReferences = {n_vrs}: every variable of this FMU is \
+             a scalar"
+        ))
+    }
+
     /// Every value reference known has a variable of the type `want` accepts; unknown ones are
     /// left to the core, whose message names the model.
     fn check_kinds(
@@ -279,13 +290,7 @@ impl Instance {
         want: fn(Kind) -> bool,
         wanted: &str,
     ) -> Result<(), String> {
-        if n_values != vrs.len() {
-            return Err(format!(
-                "nValues = {n_values} but nValueReferences = {}: every variable of this FMU is \
-                 a scalar",
-                vrs.len()
-            ));
-        }
+        Self::check_count(vrs.len(), n_values)?;
         for &vr in vrs {
             if let Some(v) = variables::find(system, vr) {
                 if !want(v.kind) {
@@ -301,28 +306,41 @@ impl Instance {
     }
 
     /// The Float64 variables: the Reals of the variable table and the independent variable
-    /// `time` ([`VR_TIME`], FMI 3.0 only).
+    /// `time` ([`VR_TIME`], FMI 3.0 only). The core's call is the fast path (the same as
+    /// fmi2GetReal's); `time` and the FMI 3.0 wording of a type error are worked out only when
+    /// it refuses.
     pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         let sys = self.system();
         self.run(&func3::GET_FLOAT64, |c| {
+            Self::check_count(vrs.len(), out.len())?;
+            let Err(e) = dispatch3!(&mut *c, c => c.get_real(vrs, out)) else {
+                return Ok(None);
+            };
             Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Real, "Float64")?;
             if !vrs.contains(&VR_TIME) {
-                return dispatch3!(c, c => c.get_real(vrs, out)).map(|_| None);
+                return Err(e);
             }
             for (k, &vr) in vrs.iter().enumerate() {
                 if vr == VR_TIME {
                     out[k] = dispatch3!(&*c, c => c.time);
                 } else {
-                    dispatch3!(c, c => c.get_real(&vrs[k..=k], &mut out[k..=k]))?;
+                    dispatch3!(&mut *c, c => c.get_real(&vrs[k..=k], &mut out[k..=k]))?;
                 }
             }
             Ok(None)
         })
     }
 
+    /// As fmi2SetReal (the core checks every value before it changes any), with the FMI 3.0
+    /// wording of a type error.
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         let sys = self.system();
         self.run(&func3::SET_FLOAT64, |c| {
+            Self::check_count(vrs.len(), values.len())?;
+            let e = match dispatch3!(c, c => c.set_real(vrs, values)) {
+                Ok(w) => return Ok(w),
+                Err(e) => e,
+            };
             Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Real, "Float64")?;
             if vrs.contains(&VR_TIME) {
                 return Err(format!(
@@ -330,7 +348,7 @@ impl Instance {
                      cannot be set (Model Exchange: fmi3SetTime)"
                 ));
             }
-            dispatch3!(c, c => c.set_real(vrs, values))
+            Err(e)
         })
     }
 
