@@ -126,13 +126,15 @@ pub fn fmi3_text(message: &str) -> std::borrow::Cow<'_, str> {
     if !message.contains("fmi2") {
         return message.into();
     }
-    const NAMES: [(&str, &str); 6] = [
+    const NAMES: [(&str, &str); 8] = [
         ("fmi2Get/SetInteger", "fmi3Get/SetInt64"),
         ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
         ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
         ("fmi2GetReal", "fmi3GetFloat64"),
         ("fmi2SetReal", "fmi3SetFloat64"),
         ("fmi2SetDebugLogging", "fmi3SetDebugLogging"),
+        ("fmi2OK", "fmi3OK"),
+        ("fmi2Error", "fmi3Error"),
     ];
     let mut s = message.to_string();
     for (a, b) in NAMES {

@@ -7,6 +7,7 @@ one process and continued in another."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from ctypes import c_double
@@ -310,3 +311,35 @@ def test_serialized_state_continues_bit_identically_in_another_process(system, t
     second = proc("load")
     assert second == first
     assert len(first) == 200
+
+
+def fmi3_function_names() -> list[str]:
+    """The standard's function list, from FMPy's copy of fmi3Functions.h."""
+    import fmpy
+    header = Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h"
+    names = re.findall(r"^#define (fmi3\w+)\s+fmi3FullName\(", header.read_text(), re.M)
+    assert len(names) == 75, names
+    return sorted(names)
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_fmi3_binary_exports_exactly_the_fmi3_functions_and_fmi2_none(system):
+    md, unzip = extracted3(system)
+    so = Path(unzip) / "binaries" / "x86_64-linux" / f"{MODEL_IDS[system]}.so"
+    out = subprocess.run(["objdump", "-T", str(so)], capture_output=True, text=True,
+                         check=True).stdout
+    exported = sorted(
+        line.split()[-1] for line in out.splitlines()
+        if re.match(r"^[0-9a-f]{16} ", line) and "*UND*" not in line
+        and (" g " in line or " w " in line)
+    )
+    assert exported == fmi3_function_names()
+    # The FMU holds that binary only, and documentation/index.html names FMI 3.0's functions.
+    import zipfile
+    with zipfile.ZipFile(fmu3_file(system)) as z:
+        entries = sorted(z.namelist())
+        html = z.read("documentation/index.html").decode()
+    assert entries == ["binaries/x86_64-linux/" + so.name, "documentation/index.html",
+                       "modelDescription.xml"]
+    assert "FMI 3.0" in html and "binaries/x86_64-linux" in html
+    assert "fmi2" not in html and "binaries/linux64" not in html
