@@ -1,6 +1,6 @@
 //! Shared helpers of the tests that drive the exported FMI 3.0 functions directly: an instance
 //! with a recording logger, typed getters and setters, and a Co-Simulation run.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::ffi::{CStr, CString};
 use std::ptr;
