@@ -611,3 +611,19 @@ fn the_export_list_names_75_distinct_functions_and_the_version_is_3() {
     let version = unsafe { std::ffi::CStr::from_ptr(fmi3GetVersion()) };
     assert_eq!(version.to_str().unwrap(), "3.0");
 }
+
+#[test]
+fn instances_in_parallel_threads_give_the_serial_results() {
+    let serial: Vec<_> = SYSTEMS
+        .iter()
+        .map(|&s| bits(&run3(s, &LIMIT_CYCLE, 1, 200, 1e-3)))
+        .collect();
+    let threads: Vec<_> = (0..4)
+        .map(|k| {
+            std::thread::spawn(move || bits(&run3(SYSTEMS[k % 2], &LIMIT_CYCLE, 1, 200, 1e-3)))
+        })
+        .collect();
+    for (k, t) in threads.into_iter().enumerate() {
+        assert_eq!(t.join().unwrap(), serial[k % 2], "thread {k}");
+    }
+}
