@@ -631,7 +631,7 @@ fn analysis_of_overflowing_parameters_ends_with_a_verdict_or_an_error() {
     let d = Params::default();
     let sub = f64::MIN_POSITIVE / 8.0;
     let mut cases = vec![];
-    for (name, _) in motion_stage::model::PARAM_BOUNDS {
+    for name in motion_stage::model::PARAMS.map(|s| s.name) {
         for x in [sub, 1e-150, 1e150, 1e300, f64::MAX] {
             let mut p = d;
             p.set(name, x).unwrap();

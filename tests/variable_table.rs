@@ -196,7 +196,7 @@ fn every_field_of_params_is_a_row_of_the_table() {
     }
 }
 
-/// README.md's variable table is the generated one (`cargo run --example readme_variables`).
+/// README.md's variable table is the generated one (`cargo run --example generated_tables`).
 #[test]
 fn readme_variable_table_is_current() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/README.md");
@@ -205,7 +205,7 @@ fn readme_variable_table_is_current() {
         .expect("README.md has the gen:variables markers");
     assert!(
         filled == readme,
-        "README.md's variable table is out of date: run `cargo run --example readme_variables`"
+        "README.md's variable table is out of date: run `cargo run --example generated_tables`"
     );
     for v in VARIABLES.iter() {
         assert!(
@@ -213,5 +213,27 @@ fn readme_variable_table_is_current() {
             "{} in README.md",
             v.name
         );
+    }
+}
+
+/// docs/MODEL.md's parameter table is the generated one (`cargo run --example generated_tables`)
+/// and names every parameter with its default.
+#[test]
+fn model_parameter_table_is_current() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/MODEL.md");
+    let doc = std::fs::read_to_string(path).unwrap();
+    let filled = motion_stage::instance::documentation::fill_model_doc(&doc)
+        .expect("docs/MODEL.md has the gen:params markers");
+    assert!(
+        filled == doc,
+        "docs/MODEL.md's parameter table is out of date: run `cargo run --example generated_tables`"
+    );
+    for s in &motion_stage::model::PARAMS {
+        let row = doc
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{}` |", s.name)))
+            .unwrap_or_else(|| panic!("{} has no row in docs/MODEL.md", s.name));
+        let default: f64 = row.split('|').nth(4).unwrap().trim().parse().unwrap();
+        assert_eq!(default, s.default, "{}", s.name);
     }
 }

@@ -62,9 +62,8 @@ fn cells(v: &Variable, start: Option<String>) -> (String, String, String) {
     };
     let range = match (v.slot, v.min(), v.max) {
         (Slot::Param(id), _, _) => match id.spec().bound {
-            Bound::Positive => "> 0".to_string(),
-            Bound::NonNegative => ">= 0".to_string(),
             Bound::Any => String::new(),
+            b => b.symbol().to_string(),
         },
         (_, Some(lo), Some(hi)) => format!("{lo:e} .. {hi}"),
         (_, Some(lo), None) => format!(">= {lo}"),
@@ -105,18 +104,60 @@ pub fn readme_variable_table() -> String {
     t
 }
 
+/// `text` with the part between `markers` replaced by `table`; `None` if a marker is missing.
+fn fill_between(text: &str, markers: (&str, &str), table: &str) -> Option<String> {
+    let (open, close) = markers;
+    let a = text.find(open)? + open.len();
+    let b = a + text[a..].find(close)?;
+    Some(format!("{}\n{table}{}", &text[..a], &text[b..]))
+}
+
 /// `readme` with the text between [`README_MARKERS`] replaced by [`readme_variable_table`];
 /// `None` if the markers are missing.
 pub fn fill_readme(readme: &str) -> Option<String> {
-    let (open, close) = README_MARKERS;
-    let a = readme.find(open)? + open.len();
-    let b = a + readme[a..].find(close)?;
-    Some(format!(
-        "{}\n{}{}",
-        &readme[..a],
-        readme_variable_table(),
-        &readme[b..]
-    ))
+    fill_between(readme, README_MARKERS, &readme_variable_table())
+}
+
+/// Markers around the generated parameter table in docs/MODEL.md.
+pub const MODEL_MARKERS: (&str, &str) = ("<!-- gen:params -->", "<!-- /gen:params -->");
+
+/// A number as a person writes it: `2.2e6`, `0.0167`, `1`.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e4).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
+/// docs/MODEL.md's parameter table (Markdown) from [`crate::model::PARAMS`].
+pub fn model_parameter_table() -> String {
+    let mut t = String::from(
+        "| name | symbol | unit | default | allowed | meaning |\n\
+         | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for s in &crate::model::PARAMS {
+        let mut allowed = s.bound.symbol().to_string();
+        if let Some(lower) = s.at_least {
+            allowed.push_str(&format!(", >= `{}`", lower.name()));
+        }
+        let beta = if s.beta_only { " (beta)" } else { "" };
+        t.push_str(&format!(
+            "| `{}` | ${}$ | {} | {} | {allowed} | {}{beta} |\n",
+            s.name,
+            s.symbol,
+            s.unit,
+            short(s.default),
+            s.description,
+        ));
+    }
+    t
+}
+
+/// `doc` with the text between [`MODEL_MARKERS`] replaced by [`model_parameter_table`];
+/// `None` if the markers are missing.
+pub fn fill_model_doc(doc: &str) -> Option<String> {
+    fill_between(doc, MODEL_MARKERS, &model_parameter_table())
 }
 
 /// One table row per variable of `system`.
@@ -156,6 +197,34 @@ fn category_rows() -> String {
     categories
 }
 
+/// The parts of the page that are the same for both systems: equations, options, tolerance.
+const NOTES_HTML: &str = r#"<p>LuGre friction: z' = v - |v| z / g(v), g(v) = (f_C + (f_S - f_C) exp(-(v/v_s)<sup>2</sup>)) /
+sigma_0, f_f = sigma_0 z + sigma_1 z' + sigma_2 v. Controller: u = -k_p e - k_i e_int - k_d e'
++ (m_t + m_b) r'' with e = q_t - r and e_int the integral of e. The reference is the internal
+ramp r = v_r t or the inputs r, r_dot, r_ddot (<code>reference_source</code>); with
+<code>use_internal_controller = false</code> the input F_ext is the whole actuator force.</p>
+<p>In Co-Simulation an internal adaptive integrator (<code>solver</code>, <code>rel_tol</code>,
+<code>max_step</code>; the tolerance of fmi2SetupExperiment is used unless rel_tol is set)
+lands exactly on every communication point. <code>lambda_max</code> and
+<code>linearly_stable</code> are the paper's linear stability analysis at the slipping
+equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d are retuned.
+With v_r = 0 there is no slipping equilibrium: a warning is logged, linearly_stable is false and
+fmi2GetReal refuses lambda_max as undefined (never fmi2OK with NaN).</p>
+
+<p>The options <code>reference_source</code> and <code>solver</code> are Enumerations and have
+Integer forms <code>reference_source_int</code> and <code>solver_int</code> with the same values,
+for importers that ignore Enumerations (libcosim). Both forms hold one value: a non-default value
+set through either wins over the default set through the other, and two different non-default
+values are refused with an error.</p>
+
+<h2>Tolerance</h2>
+<p>The internal integrator aims at a global error of about <code>rel_tol</code> relative to the
+signal ranges. Unless <code>rel_tol</code> is set, the tolerance passed to fmi2SetupExperiment
+replaces its default 1e-6 (clamped to [1e-12, 0.1]); importers that pass 1e-4 (OMSimulator,
+FMI++) therefore get results that differ from FMPy's (which passes none in Co-Simulation) at
+the 1e-4 level. For the same numbers in every importer, set <code>rel_tol</code>: an explicit
+value wins over the experiment's tolerance.</p>"#;
+
 /// The HTML page of `system`'s FMU; `figures` is the HTML of its Figures section (fmu-build
 /// draws the schematic and simulates a default run for it).
 pub fn index_html(system: System, figures: &str) -> String {
@@ -184,32 +253,7 @@ Barry, Okwudire). GUID <code>{guid}</code>.</p>
 
 <h2>Model</h2>
 {about}
-<p>LuGre friction: z' = v - |v| z / g(v), g(v) = (f_C + (f_S - f_C) exp(-(v/v_s)<sup>2</sup>)) /
-sigma_0, f_f = sigma_0 z + sigma_1 z' + sigma_2 v. Controller: u = -k_p e - k_i e_int - k_d e'
-+ (m_t + m_b) r'' with e = q_t - r and e_int the integral of e. The reference is the internal
-ramp r = v_r t or the inputs r, r_dot, r_ddot (<code>reference_source</code>); with
-<code>use_internal_controller = false</code> the input F_ext is the whole actuator force.</p>
-<p>In Co-Simulation an internal adaptive integrator (<code>solver</code>, <code>rel_tol</code>,
-<code>max_step</code>; the tolerance of fmi2SetupExperiment is used unless rel_tol is set)
-lands exactly on every communication point. <code>lambda_max</code> and
-<code>linearly_stable</code> are the paper's linear stability analysis at the slipping
-equilibrium for v_r and the current gains; they are updated when k_p, k_i or k_d are retuned.
-With v_r = 0 there is no slipping equilibrium: a warning is logged, linearly_stable is false and
-fmi2GetReal refuses lambda_max as undefined (never fmi2OK with NaN).</p>
-
-<p>The options <code>reference_source</code> and <code>solver</code> are Enumerations and have
-Integer forms <code>reference_source_int</code> and <code>solver_int</code> with the same values,
-for importers that ignore Enumerations (libcosim). Both forms hold one value: a non-default value
-set through either wins over the default set through the other, and two different non-default
-values are refused with an error.</p>
-
-<h2>Tolerance</h2>
-<p>The internal integrator aims at a global error of about <code>rel_tol</code> relative to the
-signal ranges. Unless <code>rel_tol</code> is set, the tolerance passed to fmi2SetupExperiment
-replaces its default 1e-6 (clamped to [1e-12, 0.1]); importers that pass 1e-4 (OMSimulator,
-FMI++) therefore get results that differ from FMPy's (which passes none in Co-Simulation) at
-the 1e-4 level. For the same numbers in every importer, set <code>rel_tol</code>: an explicit
-value wins over the experiment's tolerance.</p>
+{notes}
 
 <h2>Logging</h2>
 <p>Errors and warnings are always passed to the logger. With loggingOn = true and no category
@@ -239,5 +283,6 @@ print(res["q_t"][-1], res["e"][-1])
 "#,
         guid = guid(system),
         about = about(system),
+        notes = NOTES_HTML,
     )
 }

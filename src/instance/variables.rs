@@ -286,13 +286,13 @@ const BASE: Variable = Variable {
     slot: Slot::Param(ParamId::MT),
 };
 
-/// The variable of a real parameter: everything but its value reference comes from the
-/// parameter table [`crate::model::PARAMS`].
-const fn param(id: ParamId, vr: u32) -> Variable {
+/// The variable of a real parameter: all of it comes from the parameter table
+/// [`crate::model::PARAMS`].
+const fn param(id: ParamId) -> Variable {
     let s = id.spec();
     Variable {
         name: s.name,
-        vr,
+        vr: s.vr,
         variability: if s.tunable {
             Variability::Tunable
         } else {
@@ -398,21 +398,22 @@ const fn output(
     }
 }
 
-// Value references. Stable: importers and scripts may store them.
-pub const VR_M_T: u32 = 1;
-pub const VR_M_B: u32 = 2;
-pub const VR_F_S: u32 = 3;
-pub const VR_F_C: u32 = 4;
-pub const VR_V_S: u32 = 5;
-pub const VR_SIGMA_0: u32 = 6;
-pub const VR_SIGMA_1: u32 = 7;
-pub const VR_SIGMA_2: u32 = 8;
-pub const VR_K_FI: u32 = 9;
-pub const VR_C_FI: u32 = 10;
-pub const VR_K_P: u32 = 11;
-pub const VR_K_I: u32 = 12;
-pub const VR_K_D: u32 = 13;
-pub const VR_V_R: u32 = 14;
+// Value references. Stable: importers and scripts may store them. Those of the parameters are
+// in the parameter table.
+pub const VR_M_T: u32 = ParamId::MT.vr();
+pub const VR_M_B: u32 = ParamId::MB.vr();
+pub const VR_F_S: u32 = ParamId::FS.vr();
+pub const VR_F_C: u32 = ParamId::FC.vr();
+pub const VR_V_S: u32 = ParamId::VS.vr();
+pub const VR_SIGMA_0: u32 = ParamId::Sigma0.vr();
+pub const VR_SIGMA_1: u32 = ParamId::Sigma1.vr();
+pub const VR_SIGMA_2: u32 = ParamId::Sigma2.vr();
+pub const VR_K_FI: u32 = ParamId::KFi.vr();
+pub const VR_C_FI: u32 = ParamId::CFi.vr();
+pub const VR_K_P: u32 = ParamId::KP.vr();
+pub const VR_K_I: u32 = ParamId::KI.vr();
+pub const VR_K_D: u32 = ParamId::KD.vr();
+pub const VR_V_R: u32 = ParamId::VR.vr();
 pub const VR_REFERENCE_SOURCE: u32 = 15;
 pub const VR_USE_INTERNAL_CONTROLLER: u32 = 16;
 pub const VR_USE_FEEDFORWARD: u32 = 17;
@@ -451,21 +452,24 @@ pub const VR_LINEARLY_STABLE: u32 = 62;
 /// their derivatives are listed in the order of the state vector of both systems (alpha's is
 /// beta's without `q_b`, `v_b`), so that `ModelStructure/Derivatives` ascends: importers such as
 /// FMI++ take the state vector to be the states in the order of the variables.
-pub static VARIABLES: [Variable; 47] = [
-    param(ParamId::MT, VR_M_T),
-    param(ParamId::MB, VR_M_B),
-    param(ParamId::FS, VR_F_S),
-    param(ParamId::FC, VR_F_C),
-    param(ParamId::VS, VR_V_S),
-    param(ParamId::Sigma0, VR_SIGMA_0),
-    param(ParamId::Sigma1, VR_SIGMA_1),
-    param(ParamId::Sigma2, VR_SIGMA_2),
-    param(ParamId::KFi, VR_K_FI),
-    param(ParamId::CFi, VR_C_FI),
-    param(ParamId::KP, VR_K_P),
-    param(ParamId::KI, VR_K_I),
-    param(ParamId::KD, VR_K_D),
-    param(ParamId::VR, VR_V_R),
+pub static VARIABLES: [Variable; ParamId::COUNT + OTHER_VARIABLES.len()] = {
+    let mut t = [BASE; ParamId::COUNT + OTHER_VARIABLES.len()];
+    let mut i = 0;
+    while i < ParamId::COUNT {
+        t[i] = param(ParamId::ALL[i]);
+        i += 1;
+    }
+    let mut j = 0;
+    while j < OTHER_VARIABLES.len() {
+        t[i + j] = OTHER_VARIABLES[j];
+        j += 1;
+    }
+    t
+};
+
+/// The variables that are not real parameters, in the order of `ModelVariables` after the
+/// parameters.
+const OTHER_VARIABLES: [Variable; 33] = [
     Variable {
         name: "reference_source",
         vr: VR_REFERENCE_SOURCE,

@@ -10,7 +10,6 @@ pub mod stage;
 pub use lugre::{FrictionEval, LuGre};
 pub use params::{
     Bound, Options, ParamError, ParamId, ParamSpec, Params, ReferenceSource, UnknownParam, PARAMS,
-    PARAM_BOUNDS,
 };
 pub use signals::{InputVar, OutputVar, StateVar, ALPHA_STATES, BETA_STATES};
 pub use stage::{

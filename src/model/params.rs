@@ -1,93 +1,9 @@
 //! Physical parameters, controller gains and structural options: the parameter table
-//! [`PARAMS`] (names, units, ranges, the paper's defaults of docs/MODEL.md Eqs. (35), (36) and
-//! v_r = 10 mm/s), the named fields the equations read, and the validation.
+//! [`PARAMS`] (names, value references, units, ranges, the paper's defaults of docs/MODEL.md
+//! Eqs. (35), (36) and v_r = 10 mm/s), the named fields the equations read, and the validation.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
-
-/// Every real-valued parameter of both systems. Field names follow the FMU's variable names
-/// (`serde` renames the few that differ in case), so a JSON parameter file reads like the FMU.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Params {
-    /// Table mass [kg].
-    pub m_t: f64,
-    /// Bearing mass [kg]; System alpha moves `m_t + m_b` as one body.
-    pub m_b: f64,
-    /// Static friction [N].
-    #[serde(rename = "f_S")]
-    pub f_s: f64,
-    /// Coulomb friction [N].
-    #[serde(rename = "f_C")]
-    pub f_c: f64,
-    /// Stribeck velocity [m/s].
-    pub v_s: f64,
-    /// Bristle stiffness [N/m].
-    pub sigma_0: f64,
-    /// Bristle micro-damping [N s/m].
-    pub sigma_1: f64,
-    /// Viscous friction [N s/m].
-    pub sigma_2: f64,
-    /// Isolator stiffness [N/m] (System beta only).
-    #[serde(rename = "k_FI")]
-    pub k_fi: f64,
-    /// Isolator damping [N s/m] (System beta only).
-    #[serde(rename = "c_FI")]
-    pub c_fi: f64,
-    /// Proportional gain [N/m].
-    pub k_p: f64,
-    /// Integral gain [N/(m s)].
-    pub k_i: f64,
-    /// Derivative gain [N s/m].
-    pub k_d: f64,
-    /// Velocity of the internal ramp reference and operating point of the linear analysis [m/s].
-    pub v_r: f64,
-}
-
-impl Default for Params {
-    /// The `default` column of [`PARAMS`].
-    fn default() -> Self {
-        let mut p = Self {
-            m_t: 0.0,
-            m_b: 0.0,
-            f_s: 0.0,
-            f_c: 0.0,
-            v_s: 0.0,
-            sigma_0: 0.0,
-            sigma_1: 0.0,
-            sigma_2: 0.0,
-            k_fi: 0.0,
-            c_fi: 0.0,
-            k_p: 0.0,
-            k_i: 0.0,
-            k_d: 0.0,
-            v_r: 0.0,
-        };
-        for spec in &PARAMS {
-            *p.value_mut(spec.id) = spec.default;
-        }
-        p
-    }
-}
-
-/// A real parameter of [`Params`], by meaning: the typed key of the FMU's parameter variables.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ParamId {
-    MT,
-    MB,
-    FS,
-    FC,
-    VS,
-    Sigma0,
-    Sigma1,
-    Sigma2,
-    KFi,
-    CFi,
-    KP,
-    KI,
-    KD,
-    VR,
-}
 
 /// One row of the parameter table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -95,10 +11,16 @@ pub struct ParamSpec {
     pub id: ParamId,
     /// Variable name as the FMU spells it (and as `serde` writes the field).
     pub name: &'static str,
+    /// Value reference of the FMU variable; stable, since importers and scripts store it.
+    pub vr: u32,
+    /// The symbol in docs/MODEL.md (LaTeX).
+    pub symbol: &'static str,
     /// SI unit as the model description writes it.
     pub unit: &'static str,
     pub display_unit: Option<&'static str>,
     pub bound: Bound,
+    /// A parameter this one may not be smaller than (`f_S >= f_C`).
+    pub at_least: Option<ParamId>,
     /// The paper's value (docs/MODEL.md, Eqs. (35) and (36); `v_r` = 10 mm/s).
     pub default: f64,
     pub description: &'static str,
@@ -108,119 +30,182 @@ pub struct ParamSpec {
     pub beta_only: bool,
 }
 
-const fn spec(
-    id: ParamId,
-    name: &'static str,
-    unit: &'static str,
-    bound: Bound,
-    default: f64,
-    description: &'static str,
-) -> ParamSpec {
-    ParamSpec {
-        id,
-        name,
-        unit,
+impl ParamSpec {
+    /// The fields a row may leave out.
+    const BASE: ParamSpec = ParamSpec {
+        id: ParamId::MT,
+        name: "",
+        vr: 0,
+        symbol: "",
+        unit: "",
         display_unit: None,
-        bound,
-        default,
-        description,
+        bound: Bound::Any,
+        at_least: None,
+        default: f64::NAN,
+        description: "",
         tunable: false,
         beta_only: false,
-    }
-}
-
-const fn beta_only(s: ParamSpec) -> ParamSpec {
-    ParamSpec {
-        beta_only: true,
-        ..s
-    }
-}
-
-const fn tunable(s: ParamSpec) -> ParamSpec {
-    ParamSpec { tunable: true, ..s }
-}
-
-/// Every real parameter of both systems, in [`ParamId`] order (checked at compile time): the
-/// one place where a parameter's name, unit, range, default and meaning are written.
-pub const PARAMS: [ParamSpec; ParamId::COUNT] =
-    {
-        use Bound::{Any, NonNegative, Positive};
-        use ParamId::*;
-        let t = [
-        spec(MT, "m_t", "kg", Positive, 1.0, "table mass"),
-        spec(
-            MB,
-            "m_b",
-            "kg",
-            Positive,
-            0.5,
-            "bearing mass (alpha moves m_t + m_b as one body)",
-        ),
-        spec(FS, "f_S", "N", Positive, 6.5, "static friction force (f_S >= f_C)"),
-        spec(FC, "f_C", "N", Positive, 5.1, "Coulomb friction force"),
-        spec(VS, "v_s", "m/s", Positive, 0.0167, "Stribeck velocity"),
-        spec(Sigma0, "sigma_0", "N/m", Positive, 2.2e6, "bristle stiffness"),
-        spec(Sigma1, "sigma_1", "N.s/m", NonNegative, 237.0, "bristle micro-damping"),
-        spec(
-            Sigma2,
-            "sigma_2",
-            "N.s/m",
-            NonNegative,
-            14.2,
-            "viscous friction coefficient",
-        ),
-        beta_only(spec(KFi, "k_FI", "N/m", Positive, 4e4, "friction isolator stiffness")),
-        beta_only(spec(
-            CFi,
-            "c_FI",
-            "N.s/m",
-            NonNegative,
-            2.0,
-            "friction isolator damping",
-        )),
-        tunable(spec(KP, "k_p", "N/m", NonNegative, 2e4, "proportional gain")),
-        tunable(spec(KI, "k_i", "N/(m.s)", NonNegative, 1e6, "integral gain")),
-        tunable(spec(KD, "k_d", "N.s/m", NonNegative, 200.0, "derivative gain")),
-        ParamSpec {
-            display_unit: Some("mm/s"),
-            ..spec(
-                VR,
-                "v_r",
-                "m/s",
-                Any,
-                0.01,
-                "velocity of the internal ramp reference; operating point of the linear analysis",
-            )
-        },
-    ];
-        let mut i = 0;
-        while i < t.len() {
-            assert!(t[i].id as usize == i, "PARAMS must be in ParamId order");
-            i += 1;
-        }
-        t
     };
+}
+
+/// Writes, from one list of rows, the struct [`Params`] (one named `f64` field per row, which
+/// serializes under the FMU name), the enum [`ParamId`], the table [`PARAMS`] and the map
+/// between them: adding a parameter is adding a row here and the equation that reads it.
+macro_rules! parameter_table {
+    ($( $(#[$doc:meta])* $id:ident $field:ident $name:literal { $($key:ident: $value:expr),* $(,)? } )*) => {
+        /// Every real-valued parameter of both systems. Field names follow the FMU's variable
+        /// names (`serde` writes the FMU spelling), so a JSON parameter file reads like the FMU.
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct Params {
+            $( $(#[$doc])* #[serde(rename = $name)] pub $field: f64, )*
+        }
+
+        /// A real parameter of [`Params`], by meaning: the typed key of the FMU's parameter
+        /// variables.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum ParamId { $($id),* }
+
+        /// Every real parameter of both systems, in [`ParamId`] order: the one place where a
+        /// parameter's name, value reference, unit, range, default and meaning are written.
+        pub const PARAMS: [ParamSpec; ParamId::COUNT] = [
+            $( ParamSpec { id: ParamId::$id, name: $name, $($key: $value,)* ..ParamSpec::BASE }, )*
+        ];
+
+        impl ParamId {
+            pub const COUNT: usize = [$(ParamId::$id),*].len();
+            /// All parameters in table order.
+            pub const ALL: [ParamId; ParamId::COUNT] = [$(ParamId::$id),*];
+        }
+
+        impl Params {
+            /// The field that holds parameter `id`.
+            pub fn value_mut(&mut self, id: ParamId) -> &mut f64 {
+                match id { $( ParamId::$id => &mut self.$field, )* }
+            }
+
+            /// The value of parameter `id`.
+            #[inline]
+            pub fn value(&self, id: ParamId) -> f64 {
+                match id { $( ParamId::$id => self.$field, )* }
+            }
+        }
+
+        impl Default for Params {
+            /// The `default` column of [`PARAMS`].
+            fn default() -> Self {
+                Self { $( $field: ParamId::$id.spec().default, )* }
+            }
+        }
+    };
+}
+
+parameter_table! {
+    /// Table mass [kg].
+    MT m_t "m_t" {
+        vr: 1, symbol: "m_t", unit: "kg", bound: Bound::Positive, default: 1.0,
+        description: "table mass",
+    }
+    /// Bearing mass [kg]; System alpha moves `m_t + m_b` as one body.
+    MB m_b "m_b" {
+        vr: 2, symbol: "m_b", unit: "kg", bound: Bound::Positive, default: 0.5,
+        description: "bearing mass (alpha moves m_t + m_b as one body)",
+    }
+    /// Static friction [N].
+    FS f_s "f_S" {
+        vr: 3, symbol: "f_S", unit: "N", bound: Bound::Positive, at_least: Some(ParamId::FC),
+        default: 6.5, description: "static friction force (f_S >= f_C)",
+    }
+    /// Coulomb friction [N].
+    FC f_c "f_C" {
+        vr: 4, symbol: "f_C", unit: "N", bound: Bound::Positive, default: 5.1,
+        description: "Coulomb friction force",
+    }
+    /// Stribeck velocity [m/s].
+    VS v_s "v_s" {
+        vr: 5, symbol: "v_s", unit: "m/s", bound: Bound::Positive, default: 0.0167,
+        description: "Stribeck velocity",
+    }
+    /// Bristle stiffness [N/m].
+    Sigma0 sigma_0 "sigma_0" {
+        vr: 6, symbol: "\\sigma_0", unit: "N/m", bound: Bound::Positive, default: 2.2e6,
+        description: "bristle stiffness",
+    }
+    /// Bristle micro-damping [N s/m].
+    Sigma1 sigma_1 "sigma_1" {
+        vr: 7, symbol: "\\sigma_1", unit: "N.s/m", bound: Bound::NonNegative, default: 237.0,
+        description: "bristle micro-damping",
+    }
+    /// Viscous friction [N s/m].
+    Sigma2 sigma_2 "sigma_2" {
+        vr: 8, symbol: "\\sigma_2", unit: "N.s/m", bound: Bound::NonNegative, default: 14.2,
+        description: "viscous friction coefficient",
+    }
+    /// Isolator stiffness [N/m] (System beta only).
+    KFi k_fi "k_FI" {
+        vr: 9, symbol: "k_{FI}", unit: "N/m", bound: Bound::Positive, default: 4e4,
+        description: "friction isolator stiffness", beta_only: true,
+    }
+    /// Isolator damping [N s/m] (System beta only).
+    CFi c_fi "c_FI" {
+        vr: 10, symbol: "c_{FI}", unit: "N.s/m", bound: Bound::NonNegative, default: 2.0,
+        description: "friction isolator damping", beta_only: true,
+    }
+    /// Proportional gain [N/m].
+    KP k_p "k_p" {
+        vr: 11, symbol: "k_p", unit: "N/m", bound: Bound::NonNegative, default: 2e4,
+        description: "proportional gain", tunable: true,
+    }
+    /// Integral gain [N/(m s)].
+    KI k_i "k_i" {
+        vr: 12, symbol: "k_i", unit: "N/(m.s)", bound: Bound::NonNegative, default: 1e6,
+        description: "integral gain", tunable: true,
+    }
+    /// Derivative gain [N s/m].
+    KD k_d "k_d" {
+        vr: 13, symbol: "k_d", unit: "N.s/m", bound: Bound::NonNegative, default: 200.0,
+        description: "derivative gain", tunable: true,
+    }
+    /// Velocity of the internal ramp reference and operating point of the linear analysis [m/s].
+    VR v_r "v_r" {
+        vr: 14, symbol: "v_r", unit: "m/s", display_unit: Some("mm/s"), bound: Bound::Any,
+        default: 0.01,
+        description: "velocity of the internal ramp reference; operating point of the linear analysis",
+    }
+}
+
+/// The table is in [`ParamId`] order (so that `PARAMS[id as usize]` is `id`'s row) and its
+/// value references are distinct.
+const _: () = {
+    let mut i = 0;
+    while i < ParamId::COUNT {
+        assert!(
+            PARAMS[i].id as usize == i,
+            "PARAMS must be in ParamId order"
+        );
+        let mut j = 0;
+        while j < i {
+            assert!(
+                PARAMS[i].vr != PARAMS[j].vr,
+                "value references of PARAMS repeat"
+            );
+            j += 1;
+        }
+        i += 1;
+    }
+};
 
 impl ParamId {
-    pub const COUNT: usize = 14;
-
-    /// All parameters in table order.
-    pub const ALL: [ParamId; ParamId::COUNT] = {
-        let mut a = [ParamId::MT; ParamId::COUNT];
-        let mut i = 0;
-        while i < ParamId::COUNT {
-            a[i] = PARAMS[i].id;
-            i += 1;
-        }
-        a
-    };
-
     pub const fn spec(self) -> &'static ParamSpec {
         &PARAMS[self as usize]
     }
 
     pub const fn name(self) -> &'static str {
         self.spec().name
+    }
+
+    pub const fn vr(self) -> u32 {
+        self.spec().vr
     }
 
     /// The parameter the FMU calls `name`.
@@ -231,17 +216,14 @@ impl ParamId {
     /// The sign check that `fmi2SetReal` applies to one finite value (the coupling
     /// `f_S >= f_C` is [`Params::validate`]'s).
     pub fn check(self, value: f64) -> Result<(), String> {
-        let (ok, allowed) = match self.spec().bound {
-            Bound::Positive => (value > 0.0, "> 0"),
-            Bound::NonNegative => (value >= 0.0, ">= 0"),
-            Bound::Any => (true, ""),
-        };
-        if ok {
+        let bound = self.spec().bound;
+        if bound.admits(value) {
             return Ok(());
         }
         let name = self.name();
         Err(format!(
-            "parameter {name} = {value}: allowed is {name} {allowed}"
+            "parameter {name} = {value}: allowed is {name} {}",
+            bound.symbol()
         ))
     }
 }
@@ -321,6 +303,15 @@ impl Bound {
             }
     }
 
+    /// The bound as a relation, e.g. `> 0`.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Bound::Positive => "> 0",
+            Bound::NonNegative => ">= 0",
+            Bound::Any => "finite",
+        }
+    }
+
     fn describe(self) -> &'static str {
         match self {
             Bound::Positive => "a finite value > 0",
@@ -330,50 +321,10 @@ impl Bound {
     }
 }
 
-/// `(name, bound)` of every real parameter in table order, for the study tools that take
-/// parameters by name; derived from [`PARAMS`].
-pub const PARAM_BOUNDS: [(&str, Bound); ParamId::COUNT] = {
-    let mut t = [("", Bound::Any); ParamId::COUNT];
-    let mut i = 0;
-    while i < ParamId::COUNT {
-        t[i] = (PARAMS[i].name, PARAMS[i].bound);
-        i += 1;
-    }
-    t
-};
-
 impl Params {
     /// Total moving mass `m_alpha = m_t + m_b`.
     pub fn m_alpha(&self) -> f64 {
         self.m_t + self.m_b
-    }
-
-    /// The field that holds parameter `id`: the one map from the table to the equations'
-    /// named fields.
-    pub fn value_mut(&mut self, id: ParamId) -> &mut f64 {
-        match id {
-            ParamId::MT => &mut self.m_t,
-            ParamId::MB => &mut self.m_b,
-            ParamId::FS => &mut self.f_s,
-            ParamId::FC => &mut self.f_c,
-            ParamId::VS => &mut self.v_s,
-            ParamId::Sigma0 => &mut self.sigma_0,
-            ParamId::Sigma1 => &mut self.sigma_1,
-            ParamId::Sigma2 => &mut self.sigma_2,
-            ParamId::KFi => &mut self.k_fi,
-            ParamId::CFi => &mut self.c_fi,
-            ParamId::KP => &mut self.k_p,
-            ParamId::KI => &mut self.k_i,
-            ParamId::KD => &mut self.k_d,
-            ParamId::VR => &mut self.v_r,
-        }
-    }
-
-    /// The value of parameter `id`.
-    #[inline]
-    pub fn value(&self, id: ParamId) -> f64 {
-        let mut p = *self;
-        *p.value_mut(id)
     }
 
     /// The value of the parameter called `name` (FMU spelling), if there is one.
@@ -389,8 +340,8 @@ impl Params {
         Ok(())
     }
 
-    /// Checks every value against its range: masses > 0, f_S >= f_C > 0, v_s > 0, sigma_0 > 0,
-    /// sigma_1 >= 0, sigma_2 >= 0, k_FI > 0, c_FI >= 0, gains >= 0, all finite.
+    /// Checks every value against its row of [`PARAMS`]: its bound, then its `at_least`
+    /// coupling.
     pub fn validate(&self) -> Result<(), ParamError> {
         for spec in &PARAMS {
             let value = self.value(spec.id);
@@ -402,12 +353,18 @@ impl Params {
                 });
             }
         }
-        if self.f_s < self.f_c {
-            return Err(ParamError {
-                name: "f_S",
-                value: self.f_s,
-                allowed: format!(">= f_C ({})", self.f_c),
-            });
+        for spec in &PARAMS {
+            let (value, Some(lower)) = (self.value(spec.id), spec.at_least) else {
+                continue;
+            };
+            let bound = self.value(lower);
+            if value < bound {
+                return Err(ParamError {
+                    name: spec.name,
+                    value,
+                    allowed: format!(">= {} ({bound})", lower.name()),
+                });
+            }
         }
         Ok(())
     }
@@ -443,8 +400,8 @@ mod tests {
             m_t: 0.0,
             ..Params::default()
         };
-        for (name, _) in PARAM_BOUNDS {
-            q.set(name, p.get(name).unwrap()).unwrap();
+        for spec in &PARAMS {
+            q.set(spec.name, p.get(spec.name).unwrap()).unwrap();
         }
         assert_eq!(p, q);
     }

@@ -181,7 +181,7 @@ fn validation_rejects_each_invalid_parameter_by_name() {
         ("k_d", -1.0),
     ];
     let mut all: Vec<(&str, f64)> = cases.to_vec();
-    for (name, _) in motion_stage::model::PARAM_BOUNDS {
+    for name in motion_stage::model::PARAMS.map(|s| s.name) {
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
             all.push((name, bad));
         }
