@@ -20,13 +20,17 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::exit;
 use std::time::Instant;
-use study::sweep::{
-    agreement, grid, lambda_max, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings,
-};
+use study::maps::lambda_max_or_nan;
+use study::sweep::{agreement, grid, sweep_verdicts, write_verdict_csv, Axis, VerdictSettings};
 
 fn fail(msg: &str) -> ! {
     eprintln!("paper_maps: {msg}");
     exit(2)
+}
+
+/// An axis with log spacing; the bounds are the example's own, so an error is a bug here.
+fn log_axis(name: &str, lo: f64, hi: f64, n: usize) -> Axis {
+    Axis::log(name, lo, hi, n).unwrap_or_else(|e| fail(&e.to_string()))
 }
 
 fn with(base: &Params, changes: &[(&str, f64)]) -> Params {
@@ -39,9 +43,7 @@ fn with(base: &Params, changes: &[(&str, f64)]) -> Params {
 
 /// `lambda_max` over the grid (`b` fastest), in parallel.
 fn lambda_map(system: System, base: &Params, a: &Axis, b: &Axis) -> Vec<f64> {
-    grid(base, a, b, |_, _, p| {
-        p.map_or(f64::NAN, |p| lambda_max(system, p))
-    })
+    grid(base, a, b, |_, _, p| lambda_max_or_nan(system, p))
 }
 
 struct Out {
@@ -71,8 +73,8 @@ impl Out {
             for (system, fv, base) in cases {
                 let lm = lambda_map(*system, base, a, b);
                 let mut k = 0;
-                for &x in &a.values {
-                    for &y in &b.values {
+                for x in a.values() {
+                    for y in b.values() {
                         writeln!(w, "{fv:e},{},{x:e},{y:e},{:e}", system.name(), lm[k])?;
                         k += 1;
                     }
@@ -111,8 +113,8 @@ fn main() {
     let out = Out { dir: dir.clone() };
     let d = Params::default();
     let pd = with(&d, &[("k_i", 0.0)]);
-    let kp = Axis::log("k_p", 1e2, 1e7, n);
-    let kd = Axis::log("k_d", 1e-1, 1e4, n);
+    let kp = log_axis("k_p", 1e2, 1e7, n);
+    let kd = log_axis("k_d", 1e-1, 1e4, n);
     let both = |base: &Params, fv: f64| vec![(System::Alpha, fv, *base), (System::Beta, fv, *base)];
     let t0 = Instant::now();
 
@@ -126,12 +128,12 @@ fn main() {
         .iter()
         .flat_map(|&v| both(&with(&pd, &[("v_r", v)]), v))
         .collect();
-    let kp_c = Axis::log("k_p", 1e2, 1e7, n / 2);
-    let kd_c = Axis::log("k_d", 1e-1, 1e4, n / 2);
+    let kp_c = log_axis("k_p", 1e2, 1e7, n / 2);
+    let kd_c = log_axis("k_d", 1e-1, 1e4, n / 2);
     out.family_maps("pd_region_vr.csv", "v_r", &cases, &kp_c, &kd_c);
     // beta's regions fill about 1 % of those axes: the same families on a zoomed grid.
-    let kp_z = Axis::log("k_p", 3e3, 3e5, n / 2);
-    let kd_z = Axis::log("k_d", 20.0, 2e3, n / 2);
+    let kp_z = log_axis("k_p", 3e3, 3e5, n / 2);
+    let kd_z = log_axis("k_d", 20.0, 2e3, n / 2);
     let beta_only = |c: &[(System, f64, Params)]| -> Vec<(System, f64, Params)> {
         c.iter().filter(|x| x.0 == System::Beta).cloned().collect()
     };
@@ -146,7 +148,7 @@ fn main() {
     // Fig. PIDstabilityComparison: k_i against k_p and k_d at v_r = 10 mm/s and in the decoupled
     // case |v_r| >> v_s (v_r = 100 v_s makes rho_f = exp(-1e4), i.e. 0).
     let v_far = 100.0 * d.v_s;
-    let ki = Axis::log("k_i", 1e3, 1e8, n);
+    let ki = log_axis("k_i", 1e3, 1e8, n);
     let mut cases = both(&d, d.v_r);
     cases.extend(both(&with(&d, &[("v_r", v_far)]), v_far));
     out.family_maps("pid_ki_kp.csv", "v_r", &cases, &ki, &kp);
@@ -185,8 +187,8 @@ fn main() {
 
     // Fig. designParamStability: k_FI-c_FI and m_t-m_b maps of beta with the default gains
     // (axes in physical units; the figure divides by the defaults to show mu).
-    let k_fi = Axis::log("k_FI", 0.1 * d.k_fi, 10.0 * d.k_fi, n);
-    let c_fi = Axis::log("c_FI", 0.1 * d.c_fi, 100.0 * d.c_fi, n);
+    let k_fi = log_axis("k_FI", 0.1 * d.k_fi, 10.0 * d.k_fi, n);
+    let c_fi = log_axis("c_FI", 0.1 * d.c_fi, 100.0 * d.c_fi, n);
     out.family_maps(
         "design_kc.csv",
         "k_i",
@@ -194,8 +196,8 @@ fn main() {
         &k_fi,
         &c_fi,
     );
-    let m_t = Axis::log("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n);
-    let m_b = Axis::log("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n);
+    let m_t = log_axis("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n);
+    let m_b = log_axis("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n);
     out.family_maps(
         "design_mass.csv",
         "k_i",
@@ -205,8 +207,8 @@ fn main() {
     );
 
     // Fig. massStability: the m_t-m_b region as k_i and as mu_c vary.
-    let m_t_c = Axis::log("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n / 2);
-    let m_b_c = Axis::log("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n / 2);
+    let m_t_c = log_axis("m_t", 0.2 * d.m_t, 5.0 * d.m_t, n / 2);
+    let m_b_c = log_axis("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n / 2);
     let cases: Vec<_> = [1e5, 3e5, 1e6, 3e6]
         .iter()
         .map(|&k| (System::Beta, k, with(&d, &[("k_i", k)])))
@@ -229,9 +231,9 @@ fn main() {
     // with the analytic lambda_max of each cell.
     if n_sim > 0 {
         let s = VerdictSettings::default();
-        let ki_s = Axis::log("k_i", 1e4, 1e7, n_sim);
-        let kp_s = Axis::log("k_p", 1e3, 1e6, n_sim);
-        let kd_s = Axis::log("k_d", 1.0, 1e4, n_sim);
+        let ki_s = log_axis("k_i", 1e4, 1e7, n_sim);
+        let kp_s = log_axis("k_p", 1e3, 1e6, n_sim);
+        let kd_s = log_axis("k_d", 1.0, 1e4, n_sim);
         let mut shares = out.create("numval_agreement.csv");
         writeln!(shares, "map,agreement,compared").unwrap_or_else(|e| fail(&e.to_string()));
         for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
@@ -242,7 +244,7 @@ fn main() {
             let f = File::create(path).unwrap_or_else(|e| fail(&e.to_string()));
             write_verdict_csv(BufWriter::new(f), &ki_s, b, &cells)
                 .unwrap_or_else(|e| fail(&e.to_string()));
-            let (share, compared) = agreement(&cells, b.values.len());
+            let (share, compared) = agreement(&cells, b.n);
             writeln!(shares, "{name},{share:e},{compared}")
                 .unwrap_or_else(|e| fail(&e.to_string()));
             eprintln!(

@@ -33,6 +33,11 @@ fn fail(msg: &str) -> ! {
     exit(2)
 }
 
+/// An axis with log spacing; the bounds are the example's own, so an error is a bug here.
+fn log_axis(name: &str, lo: f64, hi: f64, n: usize) -> Axis {
+    Axis::log(name, lo, hi, n).unwrap_or_else(|e| fail(&e.to_string()))
+}
+
 fn num(flag: &str, v: Option<String>) -> f64 {
     let v = v.unwrap_or_else(|| fail(&format!("{flag} needs a value")));
     v.parse()
@@ -142,8 +147,8 @@ fn main() {
 
     if let Some(n) = scaling {
         // The issue's benchmark: beta, k_i-k_p grid, each cell run until transients die out.
-        let a = Axis::log("k_i", 1e4, 1e7, n);
-        let b = Axis::log("k_p", 1e3, 1e6, n);
+        let a = log_axis("k_i", 1e4, 1e7, n);
+        let b = log_axis("k_p", 1e3, 1e6, n);
         let mut times = Vec::new();
         for nt in [1usize, 2] {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -171,8 +176,8 @@ fn main() {
     }
 
     if let Some(n) = verdict_bench {
-        let a = Axis::log("k_i", 1e4, 1e7, n);
-        let b = Axis::log("k_p", 1e3, 1e6, n);
+        let a = log_axis("k_i", 1e4, 1e7, n);
+        let b = log_axis("k_p", 1e3, 1e6, n);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(if threads == 0 { 2 } else { threads })
             .build()
@@ -226,7 +231,7 @@ fn main() {
              outside the one-cell band",
             cells.len(),
             t0.elapsed().as_secs_f64(),
-            agreement(&cells, axes[1].values.len()).0 * 100.0
+            agreement(&cells, axes[1].n).0 * 100.0
         );
         let res = match &out {
             Some(path) => std::fs::File::create(path).and_then(|f| {

@@ -13,7 +13,7 @@ use serde::Serialize;
 use std::fmt;
 use std::io::Write;
 
-use crate::maps::{root_locus, stability_map, Axis, MapError, ParamName, Spacing, StabilityMap};
+use crate::maps::{root_locus, stability_map, Axis, AxisError, MapError, ParamName, StabilityMap};
 use motion_stage::analysis::{linear_stability, AnalysisError, Stability};
 use motion_stage::model::{ParamError, Params, System};
 
@@ -48,7 +48,7 @@ impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CliError::Usage(m) => write!(f, "{m} ({USAGE})"),
-            CliError::UnknownParam(n) => write!(f, "{}", MapError::UnknownParam(n.clone())),
+            CliError::UnknownParam(n) => write!(f, "{}", AxisError::UnknownParam(n.clone())),
             CliError::BadValue { what, value } => {
                 write!(f, "malformed value for {what}: '{value}'")
             }
@@ -81,35 +81,7 @@ fn param_name(s: &str) -> Result<ParamName, CliError> {
 
 /// Parses `NAME:LO:HI:N[:lin|log]`.
 pub fn parse_axis(spec: &str) -> Result<Axis, CliError> {
-    let parts: Vec<&str> = spec.split(':').collect();
-    if !(4..=5).contains(&parts.len()) {
-        return Err(CliError::BadValue {
-            what: "--map (expected NAME:LO:HI:N[:lin|log])".into(),
-            value: spec.into(),
-        });
-    }
-    let name = parts[0];
-    param_name(name)?;
-    let lo = number(&format!("--map {name} LO"), parts[1])?;
-    let hi = number(&format!("--map {name} HI"), parts[2])?;
-    let n = parts[3]
-        .trim()
-        .parse::<usize>()
-        .map_err(|_| CliError::BadValue {
-            what: format!("--map {name} N"),
-            value: parts[3].into(),
-        })?;
-    let spacing = match parts.get(4).copied() {
-        None | Some("lin") | Some("linear") => Spacing::Linear,
-        Some("log") => Spacing::Log,
-        Some(other) => {
-            return Err(CliError::BadValue {
-                what: format!("--map {name} spacing (lin or log)"),
-                value: other.into(),
-            })
-        }
-    };
-    Axis::new(name, lo, hi, n, spacing).map_err(CliError::Map)
+    Axis::parse(spec).map_err(|e| CliError::Map(e.into()))
 }
 
 /// Parses the arguments after the program name.

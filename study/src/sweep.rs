@@ -11,11 +11,11 @@
 //! the number of threads).
 
 use nalgebra::SVector;
-use rayon::prelude::*;
 use std::fmt;
 use std::io::{self, Write};
 
-use motion_stage::analysis::linear_stability;
+pub use crate::axis::{grid, Axis, AxisError};
+use crate::maps::lambda_max_or_nan;
 use motion_stage::model::{Alpha, Beta, Options, Params, StageModel, System};
 use motion_stage::solver::{Integrator, Method, Settings, SolverError};
 
@@ -110,7 +110,7 @@ pub struct History {
 #[derive(Clone, Debug, PartialEq)]
 pub enum SweepError {
     Params(motion_stage::model::ParamError),
-    Axis(String),
+    Axis(AxisError),
     Settings(String),
 }
 
@@ -118,7 +118,7 @@ impl fmt::Display for SweepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SweepError::Params(e) => write!(f, "{e}"),
-            SweepError::Axis(s) => write!(f, "bad axis: {s}"),
+            SweepError::Axis(e) => write!(f, "{e}"),
             SweepError::Settings(s) => write!(f, "bad sweep settings: {s}"),
         }
     }
@@ -578,8 +578,8 @@ pub fn sweep_verdicts(
     Ok(grid(base, a, b, |x, y, p| VerdictCell {
         a: x,
         b: y,
-        decision: p.and_then(|p| decide(system, p, s).ok()),
-        lambda_max: p.map_or(f64::NAN, |p| lambda_max(system, p)),
+        decision: decide(system, p, s).ok(),
+        lambda_max: lambda_max_or_nan(system, p),
     }))
 }
 
@@ -659,82 +659,6 @@ pub fn agreement(cells: &[VerdictCell], nb: usize) -> (f64, usize) {
     (agree as f64 / total as f64, total)
 }
 
-/// `f(a, b, params)` for every `(a, b)` of the grid (`b` varies fastest) in parallel in the
-/// current rayon pool, with `params` the base set with both axes' parameters set (`None` where a
-/// name is unknown): the one grid loop of the maps.
-pub fn grid<T: Send>(
-    base: &Params,
-    a: &Axis,
-    b: &Axis,
-    f: impl Fn(f64, f64, Option<&Params>) -> T + Sync,
-) -> Vec<T> {
-    let pairs: Vec<(f64, f64)> = a
-        .values
-        .iter()
-        .flat_map(|&x| b.values.iter().map(move |&y| (x, y)))
-        .collect();
-    pairs
-        .par_iter()
-        .map(|&(x, y)| {
-            let mut p = *base;
-            let named = p.set(&a.name, x).is_ok() && p.set(&b.name, y).is_ok();
-            f(x, y, named.then_some(&p))
-        })
-        .collect()
-}
-
-/// One axis of a map: a parameter name (FMU spelling) and its values.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Axis {
-    pub name: String,
-    pub values: Vec<f64>,
-}
-
-impl Axis {
-    pub fn linear(name: &str, lo: f64, hi: f64, n: usize) -> Self {
-        let values = (0..n)
-            .map(|k| {
-                if n == 1 {
-                    lo
-                } else {
-                    lo + (hi - lo) * k as f64 / (n - 1) as f64
-                }
-            })
-            .collect();
-        Self {
-            name: name.to_string(),
-            values,
-        }
-    }
-
-    /// `n` values from `lo` to `hi` equally spaced in `log10` (both > 0).
-    pub fn log(name: &str, lo: f64, hi: f64, n: usize) -> Self {
-        let mut a = Self::linear(name, lo.log10(), hi.log10(), n);
-        a.values.iter_mut().for_each(|v| *v = 10f64.powf(*v));
-        a
-    }
-
-    /// Parses `name:lo:hi:n:lin|log`, the grammar of the `stability` example's `--map`.
-    pub fn parse(spec: &str) -> Result<Self, SweepError> {
-        let f: Vec<&str> = spec.split(':').collect();
-        let bad = || SweepError::Axis(format!("'{spec}' is not name:lo:hi:n:lin|log"));
-        if f.len() != 5 || Params::default().get(f[0]).is_none() {
-            return Err(bad());
-        }
-        let lo: f64 = f[1].parse().map_err(|_| bad())?;
-        let hi: f64 = f[2].parse().map_err(|_| bad())?;
-        let n: usize = f[3].parse().map_err(|_| bad())?;
-        if n == 0 || !lo.is_finite() || !hi.is_finite() {
-            return Err(bad());
-        }
-        match f[4] {
-            "lin" | "linear" => Ok(Self::linear(f[0], lo, hi, n)),
-            "log" if lo > 0.0 && hi > 0.0 => Ok(Self::log(f[0], lo, hi, n)),
-            _ => Err(bad()),
-        }
-    }
-}
-
 /// One cell of a map.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Cell {
@@ -752,20 +676,15 @@ pub struct Cell {
 /// corner does not sink a map.
 pub fn sweep(system: System, base: &Params, a: &Axis, b: &Axis, s: &SimSettings) -> Vec<Cell> {
     grid(base, a, b, |x, y, p| {
-        let m = p.and_then(|p| measure(system, p, s).ok());
+        let m = measure(system, p, s).ok();
         Cell {
             a: x,
             b: y,
             amplitude: m.map_or(f64::NAN, |m| m.amplitude),
-            lambda_max: p.map_or(f64::NAN, |p| lambda_max(system, p)),
+            lambda_max: lambda_max_or_nan(system, p),
             verdict: m.map(|m| m.verdict),
         }
     })
-}
-
-/// Largest real part at the slipping equilibrium, NaN where the analysis has none.
-pub fn lambda_max(system: System, p: &Params) -> f64 {
-    linear_stability(system, p).map_or(f64::NAN, |st| st.lambda_max)
 }
 
 /// Writes `<a>,<b>,amplitude,lambda_max` with a header line.
@@ -784,21 +703,6 @@ pub fn write_csv(mut w: impl Write, a: &Axis, b: &Axis, cells: &[Cell]) -> io::R
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn axis_parse_matches_constructors() {
-        let a = Axis::parse("k_p:1e3:1e7:5:log").unwrap();
-        assert_eq!(a.name, "k_p");
-        let want = [1e3, 1e4, 1e5, 1e6, 1e7];
-        for (v, w) in a.values.iter().zip(want) {
-            assert!((v / w - 1.0).abs() < 1e-12);
-        }
-        let l = Axis::parse("k_d:0:100:3:lin").unwrap();
-        assert_eq!(l.values, vec![0.0, 50.0, 100.0]);
-        assert!(Axis::parse("nope:1:2:3:lin").is_err());
-        assert!(Axis::parse("k_p:0:2:3:log").is_err());
-        assert!(Axis::parse("k_p:1:2:x:lin").is_err());
-    }
 
     /// Feeds `amp(t)` window by window into the rule; returns the decision.
     fn judge(amp: impl Fn(f64) -> f64) -> Decision {

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{paper_matrix, reference_eigenvalues, spectrum_distance};
-use motion_stage::model::{Params, System};
+use motion_stage::model::{ParamId, Params, System};
 use nalgebra::Complex;
 use study::cli::{params_from, parse_args, run, CliError};
 use study::maps::{ParamName, Spacing};
@@ -59,7 +59,7 @@ fn parses_sets_maps_and_flags() {
     .unwrap();
     assert_eq!(a.system, System::Alpha);
     assert!(a.json);
-    assert_eq!(a.sets[0], (ParamName::Plain("k_d"), 1000.0));
+    assert_eq!(a.sets[0], (ParamName::Plain(ParamId::KD), 1000.0));
     assert_eq!(a.sets[1].0.as_str(), "mu_k");
     assert_eq!(a.maps.len(), 2);
     assert_eq!((a.maps[0].lo, a.maps[0].hi, a.maps[0].n), (1e3, 1e7, 200));

@@ -8,7 +8,7 @@ use common::{paper_matrix, reference_eigenvalues};
 use motion_stage::analysis::linear_stability;
 use motion_stage::model::{Params, System};
 use study::maps::{
-    lambda_max_or_nan, root_locus, stability_map, Axis, MapError, ParamName, Spacing,
+    lambda_max_or_nan, root_locus, stability_map, Axis, AxisError, MapError, ParamName, Spacing,
 };
 
 #[test]
@@ -37,12 +37,12 @@ fn axis_values_linear_and_log() {
 fn axis_errors() {
     assert!(matches!(
         Axis::new("k_x", 1.0, 2.0, 3, Spacing::Linear),
-        Err(MapError::UnknownParam(n)) if n == "k_x"
+        Err(AxisError::UnknownParam(n)) if n == "k_x"
     ));
     assert!(Axis::new("k_p", 0.0, 1.0, 3, Spacing::Log).is_err());
     assert!(Axis::new("k_p", 1.0, 2.0, 0, Spacing::Linear).is_err());
     assert!(Axis::new("k_p", f64::NAN, 2.0, 3, Spacing::Linear).is_err());
-    let e = MapError::UnknownParam("k_x".into()).to_string();
+    let e = AxisError::UnknownParam("k_x".into()).to_string();
     assert!(e.contains("k_x") && e.contains("mu_k"));
 }
 

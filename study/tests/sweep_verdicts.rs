@@ -8,8 +8,8 @@ use study::sweep::{agreement, sweep_verdicts, Axis, Verdict, VerdictSettings};
 #[test]
 fn verdicts_agree_with_lambda_max_outside_the_boundary_band() {
     let n = 12;
-    let a = Axis::log("k_i", 1e4, 1e7, n);
-    let b = Axis::log("k_p", 1e3, 1e6, n);
+    let a = Axis::log("k_i", 1e4, 1e7, n).unwrap();
+    let b = Axis::log("k_p", 1e3, 1e6, n).unwrap();
     let s = VerdictSettings::default();
     let cells = sweep_verdicts(System::Beta, &Params::default(), &a, &b, &s).unwrap();
     assert_eq!(cells.len(), n * n);
