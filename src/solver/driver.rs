@@ -23,34 +23,15 @@ impl<const N: usize> Integrator<N> {
         if self.restart {
             self.restart_here();
         }
-        if !self.f_valid {
-            let f = sys.rhs(self.tn, &self.xn);
-            self.stats.rhs_evals += 1;
-            if !finite(&f) {
-                return Err(SolverError::NonFinite { t: self.tn });
-            }
-            self.fxn = f;
-            self.f_valid = true;
-        }
+        self.ensure_f(sys)?;
         if !(self.h > 0.0 && self.h.is_finite()) {
             self.h = self.initial_step(sys, t_end);
         }
         let mut stepped = false;
         let mut attempts: u64 = 0;
         loop {
-            if t_end <= self.tn {
-                if let Some(d) = &self.dense {
-                    self.x = if t_end == self.tn {
-                        self.xn
-                    } else {
-                        d.eval(t_end)
-                    };
-                    self.t = t_end;
-                    if !stepped {
-                        self.stats.served_from_dense_output += 1;
-                    }
-                    return Ok(());
-                }
+            if t_end <= self.tn && self.serve_from_dense(t_end, stepped) {
+                return Ok(());
             }
             let remaining = t_end - self.tn;
             let res = resolution(self.tn, t_end);
@@ -89,6 +70,40 @@ impl<const N: usize> Integrator<N> {
             };
             stepped |= accepted;
         }
+    }
+
+    /// Evaluates `f(tn, xn)` unless it is known.
+    #[inline]
+    fn ensure_f<S: OdeSystem<N>>(&mut self, sys: &S) -> Result<(), SolverError> {
+        if !self.f_valid {
+            let f = sys.rhs(self.tn, &self.xn);
+            self.stats.rhs_evals += 1;
+            if !finite(&f) {
+                return Err(SolverError::NonFinite { t: self.tn });
+            }
+            self.fxn = f;
+            self.f_valid = true;
+        }
+        Ok(())
+    }
+
+    /// The state at `t_end <= tn` from the last step's dense output, if there is one; `stepped`:
+    /// whether this call took a step (else the point counts as served from dense output).
+    #[inline]
+    fn serve_from_dense(&mut self, t_end: f64, stepped: bool) -> bool {
+        let Some(d) = &self.dense else {
+            return false;
+        };
+        self.x = if t_end == self.tn {
+            self.xn
+        } else {
+            d.eval(t_end)
+        };
+        self.t = t_end;
+        if !stepped {
+            self.stats.served_from_dense_output += 1;
+        }
+        true
     }
 
     /// Restart at the user's point: the system changed, so `f` and the Jacobian are stale; the
