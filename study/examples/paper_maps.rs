@@ -87,7 +87,42 @@ impl Out {
     }
 }
 
-fn main() {
+/// The k_p-k_d axes that several figures share: full (`n` points), coarse and zoomed on beta's
+/// regions (`n / 2`).
+struct Grids {
+    kp: Axis,
+    kd: Axis,
+    kp_c: Axis,
+    kd_c: Axis,
+    kp_z: Axis,
+    kd_z: Axis,
+}
+
+impl Grids {
+    fn new(n: usize) -> Self {
+        Self {
+            kp: log_axis("k_p", 1e2, 1e7, n),
+            kd: log_axis("k_d", 1e-1, 1e4, n),
+            kp_c: log_axis("k_p", 1e2, 1e7, n / 2),
+            kd_c: log_axis("k_d", 1e-1, 1e4, n / 2),
+            // beta's regions fill about 1 % of the full axes.
+            kp_z: log_axis("k_p", 3e3, 3e5, n / 2),
+            kd_z: log_axis("k_d", 20.0, 2e3, n / 2),
+        }
+    }
+}
+
+/// Both systems at `base`, labelled `fv` in the family column.
+fn both(base: &Params, fv: f64) -> Vec<(System, f64, Params)> {
+    vec![(System::Alpha, fv, *base), (System::Beta, fv, *base)]
+}
+
+fn beta_only(c: &[(System, f64, Params)]) -> Vec<(System, f64, Params)> {
+    c.iter().filter(|x| x.0 == System::Beta).cloned().collect()
+}
+
+/// `--out DIR`, `--grid N`, `--sim-grid N`.
+fn parse_args() -> (PathBuf, usize, usize) {
     let mut dir = PathBuf::from("target/paper_maps");
     let mut n = 160usize;
     let mut n_sim = 100usize;
@@ -108,18 +143,14 @@ fn main() {
             other => fail(&format!("unknown argument '{other}'")),
         }
     }
-    std::fs::create_dir_all(&dir)
-        .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", dir.display())));
-    let out = Out { dir: dir.clone() };
-    let d = Params::default();
-    let pd = with(&d, &[("k_i", 0.0)]);
-    let kp = log_axis("k_p", 1e2, 1e7, n);
-    let kd = log_axis("k_d", 1e-1, 1e4, n);
-    let both = |base: &Params, fv: f64| vec![(System::Alpha, fv, *base), (System::Beta, fv, *base)];
-    let t0 = Instant::now();
+    (dir, n, n_sim)
+}
 
+/// Figs. stabilityAreaPD2D and stabilityAreaPD3DAlongv0: the PD regions.
+fn pd_maps(out: &Out, d: &Params, g: &Grids) {
+    let pd = with(d, &[("k_i", 0.0)]);
     // Fig. stabilityAreaPD2D: PD (k_i = 0) at v_r = 10 mm/s.
-    out.family_maps("pd_region.csv", "v_r", &both(&pd, d.v_r), &kp, &kd);
+    out.family_maps("pd_region.csv", "v_r", &both(&pd, d.v_r), &g.kp, &g.kd);
 
     // Fig. stabilityAreaPD3DAlongv0: the PD region as v_r varies (v_s / sqrt(2) is the worst case
     // of Eq. extremeSigma for alpha).
@@ -128,62 +159,62 @@ fn main() {
         .iter()
         .flat_map(|&v| both(&with(&pd, &[("v_r", v)]), v))
         .collect();
-    let kp_c = log_axis("k_p", 1e2, 1e7, n / 2);
-    let kd_c = log_axis("k_d", 1e-1, 1e4, n / 2);
-    out.family_maps("pd_region_vr.csv", "v_r", &cases, &kp_c, &kd_c);
+    out.family_maps("pd_region_vr.csv", "v_r", &cases, &g.kp_c, &g.kd_c);
     // beta's regions fill about 1 % of those axes: the same families on a zoomed grid.
-    let kp_z = log_axis("k_p", 3e3, 3e5, n / 2);
-    let kd_z = log_axis("k_d", 20.0, 2e3, n / 2);
-    let beta_only = |c: &[(System, f64, Params)]| -> Vec<(System, f64, Params)> {
-        c.iter().filter(|x| x.0 == System::Beta).cloned().collect()
-    };
     out.family_maps(
         "pd_region_vr_zoom.csv",
         "v_r",
         &beta_only(&cases),
-        &kp_z,
-        &kd_z,
+        &g.kp_z,
+        &g.kd_z,
     );
+}
 
+/// Figs. PIDstabilityComparison and stabilityAreaPD3DAlongki: the PID regions.
+fn pid_maps(out: &Out, d: &Params, g: &Grids, n: usize) {
     // Fig. PIDstabilityComparison: k_i against k_p and k_d at v_r = 10 mm/s and in the decoupled
     // case |v_r| >> v_s (v_r = 100 v_s makes rho_f = exp(-1e4), i.e. 0).
     let v_far = 100.0 * d.v_s;
     let ki = log_axis("k_i", 1e3, 1e8, n);
-    let mut cases = both(&d, d.v_r);
-    cases.extend(both(&with(&d, &[("v_r", v_far)]), v_far));
-    out.family_maps("pid_ki_kp.csv", "v_r", &cases, &ki, &kp);
-    out.family_maps("pid_ki_kd.csv", "v_r", &cases, &ki, &kd);
+    let mut cases = both(d, d.v_r);
+    cases.extend(both(&with(d, &[("v_r", v_far)]), v_far));
+    out.family_maps("pid_ki_kp.csv", "v_r", &cases, &ki, &g.kp);
+    out.family_maps("pid_ki_kd.csv", "v_r", &cases, &ki, &g.kd);
 
     // Fig. stabilityAreaPD3DAlongki: the k_p-k_d region as k_i varies.
     let kis = [0.0, 1e5, 1e6, 3e6, 1e7];
     let cases: Vec<_> = kis
         .iter()
-        .flat_map(|&k| both(&with(&d, &[("k_i", k)]), k))
+        .flat_map(|&k| both(&with(d, &[("k_i", k)]), k))
         .collect();
-    out.family_maps("pid_region_ki.csv", "k_i", &cases, &kp_c, &kd_c);
+    out.family_maps("pid_region_ki.csv", "k_i", &cases, &g.kp_c, &g.kd_c);
     out.family_maps(
         "pid_region_ki_zoom.csv",
         "k_i",
         &beta_only(&cases),
-        &kp_z,
-        &kd_z,
+        &g.kp_z,
+        &g.kd_z,
     );
+}
 
+/// Figs. stabilityAreaPD3DAlongfi, designParamStability and massStability: beta's design
+/// parameters.
+fn design_maps(out: &Out, d: &Params, g: &Grids, n: usize) {
     // Fig. stabilityAreaPD3DAlongfi: beta's k_p-k_d region as mu_k and mu_c vary.
     let mus = [0.1, 0.3, 1.0, 3.0, 10.0];
     let cases: Vec<_> = mus
         .iter()
-        .map(|&m| (System::Beta, m, with(&d, &[("k_FI", m * d.k_fi)])))
+        .map(|&m| (System::Beta, m, with(d, &[("k_FI", m * d.k_fi)])))
         .collect();
-    out.family_maps("fi_mu_k.csv", "mu_k", &cases, &kp_c, &kd_c);
-    out.family_maps("fi_mu_k_zoom.csv", "mu_k", &cases, &kp_z, &kd_z);
+    out.family_maps("fi_mu_k.csv", "mu_k", &cases, &g.kp_c, &g.kd_c);
+    out.family_maps("fi_mu_k_zoom.csv", "mu_k", &cases, &g.kp_z, &g.kd_z);
     let mucs = [0.25, 1.0, 4.0, 16.0, 64.0];
     let cases: Vec<_> = mucs
         .iter()
-        .map(|&m| (System::Beta, m, with(&d, &[("c_FI", m * d.c_fi)])))
+        .map(|&m| (System::Beta, m, with(d, &[("c_FI", m * d.c_fi)])))
         .collect();
-    out.family_maps("fi_mu_c.csv", "mu_c", &cases, &kp_c, &kd_c);
-    out.family_maps("fi_mu_c_zoom.csv", "mu_c", &cases, &kp_z, &kd_z);
+    out.family_maps("fi_mu_c.csv", "mu_c", &cases, &g.kp_c, &g.kd_c);
+    out.family_maps("fi_mu_c_zoom.csv", "mu_c", &cases, &g.kp_z, &g.kd_z);
 
     // Fig. designParamStability: k_FI-c_FI and m_t-m_b maps of beta with the default gains
     // (axes in physical units; the figure divides by the defaults to show mu).
@@ -192,7 +223,7 @@ fn main() {
     out.family_maps(
         "design_kc.csv",
         "k_i",
-        &[(System::Beta, d.k_i, d)],
+        &[(System::Beta, d.k_i, *d)],
         &k_fi,
         &c_fi,
     );
@@ -201,7 +232,7 @@ fn main() {
     out.family_maps(
         "design_mass.csv",
         "k_i",
-        &[(System::Beta, d.k_i, d)],
+        &[(System::Beta, d.k_i, *d)],
         &m_t,
         &m_b,
     );
@@ -211,51 +242,66 @@ fn main() {
     let m_b_c = log_axis("m_b", 0.2 * d.m_b, 5.0 * d.m_b, n / 2);
     let cases: Vec<_> = [1e5, 3e5, 1e6, 3e6]
         .iter()
-        .map(|&k| (System::Beta, k, with(&d, &[("k_i", k)])))
+        .map(|&k| (System::Beta, k, with(d, &[("k_i", k)])))
         .collect();
     out.family_maps("mass_ki.csv", "k_i", &cases, &m_t_c, &m_b_c);
     let cases: Vec<_> = [0.25, 1.0, 4.0, 16.0]
         .iter()
-        .map(|&m| (System::Beta, m, with(&d, &[("c_FI", m * d.c_fi)])))
+        .map(|&m| (System::Beta, m, with(d, &[("c_FI", m * d.c_fi)])))
         .collect();
     out.family_maps("mass_mu_c.csv", "mu_c", &cases, &m_t_c, &m_b_c);
+}
 
+/// Fig. NumericalValidation: the simulated verdict maps.
+fn numval_maps(out: &Out, d: &Params, n_sim: usize) {
+    // Fig. NumericalValidation: beta verdict maps, each cell run until its verdict is certain,
+    // with the analytic lambda_max of each cell.
+    let s = VerdictSettings::default();
+    let ki_s = log_axis("k_i", 1e4, 1e7, n_sim);
+    let kp_s = log_axis("k_p", 1e3, 1e6, n_sim);
+    let kd_s = log_axis("k_d", 1.0, 1e4, n_sim);
+    let mut shares = out.create("numval_agreement.csv");
+    writeln!(shares, "map,agreement,compared").unwrap_or_else(|e| fail(&e.to_string()));
+    for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
+        let t1 = Instant::now();
+        let cells =
+            sweep_verdicts(System::Beta, d, &ki_s, b, &s).unwrap_or_else(|e| fail(&e.to_string()));
+        let path: &Path = &out.dir.join(name);
+        let f = File::create(path).unwrap_or_else(|e| fail(&e.to_string()));
+        write_verdict_csv(BufWriter::new(f), &ki_s, b, &cells)
+            .unwrap_or_else(|e| fail(&e.to_string()));
+        let (share, compared) = agreement(&cells, b.n);
+        writeln!(shares, "{name},{share:e},{compared}").unwrap_or_else(|e| fail(&e.to_string()));
+        eprintln!(
+            "paper_maps: wrote {name} ({} cells, {:.1} s; agreement {:.2} % of {compared})",
+            cells.len(),
+            t1.elapsed().as_secs_f64(),
+            share * 100.0
+        );
+    }
+    shares.flush().unwrap_or_else(|e| fail(&e.to_string()));
+    eprintln!("paper_maps: wrote numval_agreement.csv");
+}
+
+fn main() {
+    let (dir, n, n_sim) = parse_args();
+    std::fs::create_dir_all(&dir)
+        .unwrap_or_else(|e| fail(&format!("cannot create {}: {e}", dir.display())));
+    let out = Out { dir };
+    let d = Params::default();
+    let g = Grids::new(n);
+    let t0 = Instant::now();
+    pd_maps(&out, &d, &g);
+    pid_maps(&out, &d, &g, n);
+    design_maps(&out, &d, &g, n);
     // Fig. locusAlpha: eigenvalues along k_p and along k_d (k_i = 1e6).
     root_locus(&out, &d, 400);
     eprintln!(
         "paper_maps: analysis maps done in {:.1} s",
         t0.elapsed().as_secs_f64()
     );
-
-    // Fig. NumericalValidation: beta verdict maps, each cell run until its verdict is certain,
-    // with the analytic lambda_max of each cell.
     if n_sim > 0 {
-        let s = VerdictSettings::default();
-        let ki_s = log_axis("k_i", 1e4, 1e7, n_sim);
-        let kp_s = log_axis("k_p", 1e3, 1e6, n_sim);
-        let kd_s = log_axis("k_d", 1.0, 1e4, n_sim);
-        let mut shares = out.create("numval_agreement.csv");
-        writeln!(shares, "map,agreement,compared").unwrap_or_else(|e| fail(&e.to_string()));
-        for (name, b) in [("numval_ki_kp.csv", &kp_s), ("numval_ki_kd.csv", &kd_s)] {
-            let t1 = Instant::now();
-            let cells = sweep_verdicts(System::Beta, &d, &ki_s, b, &s)
-                .unwrap_or_else(|e| fail(&e.to_string()));
-            let path: &Path = &dir.join(name);
-            let f = File::create(path).unwrap_or_else(|e| fail(&e.to_string()));
-            write_verdict_csv(BufWriter::new(f), &ki_s, b, &cells)
-                .unwrap_or_else(|e| fail(&e.to_string()));
-            let (share, compared) = agreement(&cells, b.n);
-            writeln!(shares, "{name},{share:e},{compared}")
-                .unwrap_or_else(|e| fail(&e.to_string()));
-            eprintln!(
-                "paper_maps: wrote {name} ({} cells, {:.1} s; agreement {:.2} % of {compared})",
-                cells.len(),
-                t1.elapsed().as_secs_f64(),
-                share * 100.0
-            );
-        }
-        shares.flush().unwrap_or_else(|e| fail(&e.to_string()));
-        eprintln!("paper_maps: wrote numval_agreement.csv");
+        numval_maps(&out, &d, n_sim);
     }
 }
 
