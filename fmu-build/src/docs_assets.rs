@@ -44,50 +44,12 @@ fn nice_step(span: f64, n: f64) -> f64 {
     }
 }
 
-/// SVG line plot of the tracking error `e = q_t - r` in um over the default 2 s run (default
-/// parameters, internal ramp r = v_r t, start at rest at the origin). If the simulation cannot
-/// run, the SVG says so instead of plotting.
-pub fn default_run_svg(beta: bool) -> String {
-    let system = if beta { System::Beta } else { System::Alpha };
-    let mut svg = String::new();
-    let _ = write!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"#
-    );
-    let name = if beta { "β" } else { "α" };
-    let _ = write!(
-        svg,
-        r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">System {name}, default run: tracking error e = q_t − r</text>"#,
-        WIDTH / 2.0
-    );
-    let history = match simulate(system, &Params::default(), T_END, 2e-3, Method::Auto, 1e-7) {
-        Ok(h) if !h.t.is_empty() => h,
-        Ok(_) | Err(_) => {
-            let _ = write!(
-                svg,
-                r#"<text x="{}" y="{}" text-anchor="middle">simulation of the default run failed</text></svg>"#,
-                WIDTH / 2.0,
-                HEIGHT / 2.0
-            );
-            return svg;
-        }
-    };
-    let e_um: Vec<f64> = history.e.iter().map(|e| e * 1e6).collect();
-    let (mut lo, mut hi) = e_um
-        .iter()
-        .fold((0.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-    if hi - lo < 1e-12 {
-        hi += 1.0;
-        lo -= 1.0;
-    }
-    let ystep = nice_step(hi - lo, 6.0);
-    lo = (lo / ystep).floor() * ystep;
-    hi = (hi / ystep).ceil() * ystep;
+/// The plot's frame, grid, tick labels and axis titles, and the zero line, for `e` in
+/// `[lo, hi]` µm with ticks every `ystep`.
+fn frame(svg: &mut String, lo: f64, hi: f64, ystep: f64) {
     let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
     let px = |t: f64| LEFT + pw * t / T_END;
     let py = |v: f64| TOP + ph * (hi - v) / (hi - lo);
-
-    // Frame, grid and tick labels.
     let _ = write!(
         svg,
         r##"<rect x="{LEFT}" y="{TOP}" width="{pw}" height="{ph}" fill="none" stroke="#222"/>"##
@@ -140,6 +102,52 @@ pub fn default_run_svg(beta: bool) -> String {
             LEFT + pw
         );
     }
+}
+
+/// SVG line plot of the tracking error `e = q_t - r` in um over the default 2 s run (default
+/// parameters, internal ramp r = v_r t, start at rest at the origin). If the simulation cannot
+/// run, the SVG says so instead of plotting.
+pub fn default_run_svg(beta: bool) -> String {
+    let system = if beta { System::Beta } else { System::Alpha };
+    let mut svg = String::new();
+    let _ = write!(
+        svg,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH}" height="{HEIGHT}" viewBox="0 0 {WIDTH} {HEIGHT}" font-family="sans-serif" font-size="12">"#
+    );
+    let name = if beta { "β" } else { "α" };
+    let _ = write!(
+        svg,
+        r#"<text x="{}" y="20" text-anchor="middle" font-size="14" font-weight="bold">System {name}, default run: tracking error e = q_t − r</text>"#,
+        WIDTH / 2.0
+    );
+    let history = match simulate(system, &Params::default(), T_END, 2e-3, Method::Auto, 1e-7) {
+        Ok(h) if !h.t.is_empty() => h,
+        Ok(_) | Err(_) => {
+            let _ = write!(
+                svg,
+                r#"<text x="{}" y="{}" text-anchor="middle">simulation of the default run failed</text></svg>"#,
+                WIDTH / 2.0,
+                HEIGHT / 2.0
+            );
+            return svg;
+        }
+    };
+    let e_um: Vec<f64> = history.e.iter().map(|e| e * 1e6).collect();
+    let (mut lo, mut hi) = e_um
+        .iter()
+        .fold((0.0f64, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    if hi - lo < 1e-12 {
+        hi += 1.0;
+        lo -= 1.0;
+    }
+    let ystep = nice_step(hi - lo, 6.0);
+    lo = (lo / ystep).floor() * ystep;
+    hi = (hi / ystep).ceil() * ystep;
+    let (pw, ph) = (WIDTH - LEFT - RIGHT, HEIGHT - TOP - BOTTOM);
+    let px = |t: f64| LEFT + pw * t / T_END;
+    let py = |v: f64| TOP + ph * (hi - v) / (hi - lo);
+
+    frame(&mut svg, lo, hi, ystep);
     // The curve.
     svg.push_str(r##"<polyline fill="none" stroke="#1f5fa8" stroke-width="1.6" points=""##);
     for (t, v) in history.t.iter().zip(&e_um) {
