@@ -461,7 +461,15 @@ impl Instance {
         self.run(&func::GET_STRING, |_| no_strings(vrs))
     }
 
+    #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        // An unchanged set is allowed in every state where it is recognized and changes
+        // nothing; only a call log (when asked for) needs the general path.
+        if !self.enabled(LogCategory::Calls)
+            && dispatch!(&self.core, c => c.inputs_unchanged(vrs, values))
+        {
+            return Status::Ok;
+        }
         self.run(
             &func::SET_REAL,
             |c| dispatch!(c, c => c.set_real(vrs, values)),

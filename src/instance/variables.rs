@@ -800,6 +800,49 @@ static STATE_INDEX: [[u8; LOOKUP_LEN]; 2] = {
     t
 };
 
+/// What a Real value reference is to a set after initialization: an input, a tunable
+/// parameter, or neither (fixed parameters, outputs, unknown references).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RealTarget {
+    None,
+    Input(InputVar),
+    Tunable(ParamId),
+}
+
+/// `vr -> RealTarget` for alpha (`[0]`) and beta (`[1]`), built at compile time: the test
+/// for an unchanged set (a master that sets every connected input before every step) reads
+/// one entry per value instead of the whole variable.
+static REAL_TARGETS: [[RealTarget; LOOKUP_LEN]; 2] = {
+    let mut t = [[RealTarget::None; LOOKUP_LEN]; 2];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        let v = &VARIABLES[i];
+        let target = match (v.kind, v.causality, v.variability, v.slot) {
+            (Kind::Real, Causality::Input, _, Slot::Input(u)) => RealTarget::Input(u),
+            (Kind::Real, Causality::Parameter, Variability::Tunable, Slot::Param(id)) => {
+                RealTarget::Tunable(id)
+            }
+            _ => RealTarget::None,
+        };
+        if v.in_system(System::Alpha) {
+            t[0][v.vr as usize] = target;
+        }
+        t[1][v.vr as usize] = target;
+        i += 1;
+    }
+    t
+};
+
+/// `vr -> RealTarget` of `system` (index with the value reference; missing entries are
+/// [`RealTarget::None`]).
+#[inline]
+pub fn real_targets(system: System) -> &'static [RealTarget; LOOKUP_LEN] {
+    match system {
+        System::Alpha => &REAL_TARGETS[0],
+        System::Beta => &REAL_TARGETS[1],
+    }
+}
+
 /// Index in the state vector of `system` of the state with value reference `vr`, if it is one.
 #[inline]
 pub fn state_index(system: System, vr: u32) -> Option<usize> {

@@ -2,6 +2,7 @@
 //! analysis that a retuned parameter refreshes.
 
 use super::*;
+use crate::instance::variables::RealTarget;
 
 impl<const N: usize> Core<N>
 where
@@ -214,33 +215,38 @@ where
     }
 
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<Option<String>, Rejected> {
-        if self.inputs_unchanged(vrs, values) {
-            return Ok(None);
-        }
         self.set_real_checked(vrs, values)
     }
 
     /// Whether every value is that of a settable Real input or tunable parameter, bit for bit,
     /// after initialization, where such a set changes nothing: the call of a master that sets
     /// every connected input before every step, answered without the general path's setup.
+    /// The states admitted are those where `fmi2SetReal` is allowed, so a `true` here needs no
+    /// call-sequence check.
     #[inline]
-    pub(super) fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+    pub fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
         use FmiState::*;
-        let now = self.inputs.to_array();
-        matches!(self.state, StepComplete | EventMode | ContinuousTimeMode)
-            && vrs.iter().zip(values).all(|(&vr, &value)| {
-                let Some(v) = variables::find(self.system(), vr) else {
-                    return false;
-                };
-                let current = match v.slot {
-                    Slot::Input(i) => now[i.index()],
-                    Slot::Param(id) => self.stage.params.value(id),
-                    _ => return false,
-                };
-                v.kind == Kind::Real
-                    && current.to_bits() == value.to_bits()
-                    && self.check_settable(v).is_ok()
-            })
+        let st = self.state;
+        if !matches!(st, StepComplete | EventMode | ContinuousTimeMode) {
+            return false;
+        }
+        let tunable_ok = match self.fmu_type {
+            FmuType::CoSimulation => st == StepComplete,
+            FmuType::ModelExchange => st == EventMode,
+        };
+        let targets = variables::real_targets(self.system());
+        let (inputs, params) = (self.inputs.to_array(), &self.stage.params);
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let current = match targets.get(vr as usize) {
+                Some(RealTarget::Input(i)) => inputs[i.index()],
+                Some(&RealTarget::Tunable(id)) if tunable_ok => params.value(id),
+                _ => return false,
+            };
+            if current.to_bits() != value.to_bits() {
+                return false;
+            }
+        }
+        true
     }
 
     #[inline(never)]
