@@ -15,7 +15,8 @@
 //! the same with unchanged `F_ext = 0` or every input and gain set to its value, and plant-only
 //! (`use_internal_controller = false`) with the PID in the master, whose `F_ext` changes at
 //! every step; errors against the same loop at `rel_tol = 1e-12`. Writes `masters.md`.
-//! `--masters K` runs the K-th master once on beta_default without timing (for callgrind).
+//! `--masters K [SCENARIO]` runs the K-th master once on SCENARIO (default beta_default) without
+//! timing (for callgrind).
 
 use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
@@ -532,13 +533,14 @@ fn main() {
         match args.get(2).and_then(|k| k.parse::<usize>().ok()) {
             Some(k) => {
                 let master = Master::ALL[k.min(Master::ALL.len() - 1)];
+                let name = args.get(3).map_or("beta_default", String::as_str);
                 let sc = cfg
                     .scenarios
                     .iter()
-                    .find(|s| s.name == "beta_default")
-                    .expect("scenario beta_default");
+                    .find(|s| s.name == name)
+                    .unwrap_or_else(|| panic!("no scenario {name}"));
                 let mut buf = Vec::new();
-                let res = get("beta").master_run(master, sc, 1e-6, 1e-3, &mut buf);
+                let res = get(&sc.system).master_run(master, sc, 1e-6, 1e-3, &mut buf);
                 assert!(res.is_ok(), "{res:?}");
                 eprintln!("profiled: {}", master.label());
             }
