@@ -101,8 +101,9 @@ pub fn build_native(dirs: &Dirs, feature: &str) -> Result<(Platform, Vec<u8>), S
     let platform = Platform::native()?;
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
+    // As `cdylib` alone, so that the release profile's LTO applies (see `cross_cargo`).
     let args = [
-        "build",
+        "rustc",
         "--release",
         "--lib",
         "-p",
@@ -110,6 +111,8 @@ pub fn build_native(dirs: &Dirs, feature: &str) -> Result<(Platform, Vec<u8>), S
         "--no-default-features",
         "--features",
         feature,
+        "--crate-type",
+        "cdylib",
     ];
     cmd.current_dir(&dirs.root).args(args);
     run(cmd, &format!("cargo {}", args.join(" ")))?;
@@ -323,23 +326,16 @@ fn cross_dir(dirs: &Dirs, platform: Platform) -> PathBuf {
     dirs.target.join("cross").join(platform.folder())
 }
 
-/// A cargo command of the cross toolchain for `targets`.
-fn cross_cargo(
-    tools: &Tools,
-    dirs: &Dirs,
-    platform: Platform,
-    zig: bool,
-    targets: &[&str],
-) -> Command {
+/// A cargo command of the cross toolchain for `target`.
+fn cross_cargo(tools: &Tools, dirs: &Dirs, platform: Platform, zig: bool, target: &str) -> Command {
+    // `rustc --crate-type cdylib`: built as `cdylib` alone, the library gets the release
+    // profile's LTO (with `rlib` beside it, cargo passes none); one target per command then.
     let mut cmd = if zig {
-        let mut c = Command::new("cargo-zigbuild");
-        c.arg("zigbuild");
-        c
+        Command::new("cargo-zigbuild")
     } else {
-        let mut c = Command::new(&tools.cargo);
-        c.arg("build");
-        c
+        Command::new(&tools.cargo)
     };
+    cmd.arg("rustc");
     cmd.current_dir(&dirs.root)
         .env("PATH", &tools.path)
         .env("RUSTC", &tools.rustc)
@@ -351,10 +347,8 @@ fn cross_cargo(
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         // The FMI 2.0 binaries: only that interface's exports.
         .args(["--release", "--lib", "-p", "motion-stage"])
-        .args(["--no-default-features", "--features", "fmi2"]);
-    for t in targets {
-        cmd.args(["--target", t]);
-    }
+        .args(["--no-default-features", "--features", "fmi2"])
+        .args(["--crate-type", "cdylib", "--target", target]);
     cmd
 }
 
@@ -394,10 +388,10 @@ pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
 
     // Linux: the prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
     let linux = "x86_64-unknown-linux-gnu.2.17";
-    let linux_cmd = cross_cargo(&tools, dirs, Platform::Linux64, true, &[linux]);
+    let linux_cmd = cross_cargo(&tools, dirs, Platform::Linux64, true, linux);
 
     let win = "x86_64-pc-windows-gnu";
-    let mut win_cmd = cross_cargo(&tools, dirs, Platform::Win64, false, &[win]);
+    let mut win_cmd = cross_cargo(&tools, dirs, Platform::Win64, false, win);
     win_cmd.arg(build_std).env(
         "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
         &tools.mingw_gcc,
@@ -410,31 +404,25 @@ pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
         &dirs.target.join("cross").join("MacOSX.sdk"),
         &tools.libsystem_tbd,
     )?;
-    let mut apple_cmd = cross_cargo(&tools, dirs, Platform::Darwin64, false, &apple);
-    apple_cmd.arg(build_std).env("SDKROOT", &sdk);
     let apple_flags = format!(
         "-C linker-flavor=ld64.lld -C link-arg=-install_name -C link-arg=@rpath/{}",
         Platform::Darwin64.lib_name()
     );
+    let mut cmds = vec![
+        (linux_cmd, format!("cargo zigbuild rustc --target {linux}")),
+        (win_cmd, format!("cargo rustc {build_std} --target {win}")),
+    ];
     for t in apple {
         let var = t.to_uppercase().replace('-', "_");
-        apple_cmd
+        let mut c = cross_cargo(&tools, dirs, Platform::Darwin64, false, t);
+        c.arg(build_std)
+            .env("SDKROOT", &sdk)
             .env(format!("CARGO_TARGET_{var}_LINKER"), &tools.ld64_lld)
             .env(format!("CARGO_TARGET_{var}_RUSTFLAGS"), &apple_flags);
+        cmds.push((c, format!("cargo rustc {build_std} --target {t}")));
     }
-
-    // Side by side: each ends in a single-threaded LTO step.
-    run_all(vec![
-        (linux_cmd, format!("cargo zigbuild --target {linux}")),
-        (win_cmd, format!("cargo build {build_std} --target {win}")),
-        (
-            apple_cmd,
-            format!(
-                "cargo build {build_std} --target {}",
-                apple.join(" --target ")
-            ),
-        ),
-    ])?;
+    // Side by side (the two macOS slices share a target folder and take turns).
+    run_all(cmds)?;
     let linux_lib = read(&cross_lib(dirs, linux, Platform::Linux64))?;
     let win_lib = read(&cross_lib(dirs, win, Platform::Win64))?;
     let slices: Vec<PathBuf> = apple
