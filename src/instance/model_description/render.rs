@@ -1,7 +1,8 @@
 //! Fills the [`super::schema`] structs from the variable table and a fresh instance, and
-//! writes them as XML.
+//! writes them as XML: the parts both versions share here, FMI 3.0's own in [`v3`].
 
 use serde::Serialize;
+use std::borrow::Cow;
 use std::collections::BTreeSet;
 
 use super::schema::*;
@@ -140,45 +141,82 @@ impl RawGet for AnyCore {
     }
 }
 
-/// The variables of one system in XML order, with the lookups of the ModelStructure indices
-/// (1-based positions).
+/// How `<ModelStructure>` and `derivative` name a variable.
+#[derive(Clone, Copy)]
+enum Reference {
+    /// FMI 2.0: its 1-based position in `<ModelVariables>`.
+    Index,
+    /// FMI 3.0: its value reference.
+    ValueReference,
+}
+
+/// The variables of one system in XML order, with the references of the ModelStructure.
 struct Listing {
     system: System,
     vars: Vec<&'static Variable>,
+    by: Reference,
 }
 
 impl Listing {
-    fn new(system: System) -> Self {
+    fn new(system: System, by: Reference) -> Self {
         Self {
             system,
             vars: variables::of_system(system).collect(),
+            by,
         }
     }
 
-    fn index_of(&self, pred: impl Fn(&Variable) -> bool) -> usize {
-        self.vars.iter().position(|v| pred(v)).map_or(0, |i| i + 1)
+    /// The reference of the variable at position `k`.
+    fn reference(&self, k: usize) -> u32 {
+        match self.by {
+            Reference::Index => k as u32 + 1,
+            Reference::ValueReference => self.vars[k].vr,
+        }
     }
 
-    /// Index of the state at position `i` of the state vector.
-    fn state_index(&self, i: usize) -> usize {
+    /// The reference of the first variable that fulfils `pred` (0 for none).
+    fn reference_of(&self, pred: impl Fn(&Variable) -> bool) -> u32 {
+        self.vars
+            .iter()
+            .position(|v| pred(v))
+            .map_or(0, |k| self.reference(k))
+    }
+
+    /// The state at position `i` of the state vector.
+    fn state_ref(&self, i: usize) -> u32 {
         let s: Option<StateVar> = StateVar::of_system(self.system).get(i).copied();
-        self.index_of(|v| s.is_some_and(|s| v.slot == Slot::State(s)))
+        self.reference_of(|v| s.is_some_and(|s| v.slot == Slot::State(s)))
     }
 
-    fn input_index(&self, i: usize) -> usize {
-        self.index_of(|v| v.slot == Slot::Input(InputVar::ALL[i]))
+    fn input_ref(&self, i: usize) -> u32 {
+        self.reference_of(|v| v.slot == Slot::Input(InputVar::ALL[i]))
     }
 
-    /// `"i j k"`: the indices of the given states and inputs, ascending.
+    /// `"a b c"`: the references of the given states and inputs, ascending.
     fn list(&self, states: &[usize], inputs: &[usize]) -> Option<String> {
-        let mut idx: BTreeSet<usize> = states.iter().map(|&i| self.state_index(i)).collect();
-        idx.extend(inputs.iter().map(|&i| self.input_index(i)));
+        let mut refs: BTreeSet<u32> = states.iter().map(|&i| self.state_ref(i)).collect();
+        refs.extend(inputs.iter().map(|&i| self.input_ref(i)));
         Some(
-            idx.iter()
-                .map(|i| i.to_string())
+            refs.iter()
+                .map(|r| r.to_string())
                 .collect::<Vec<_>>()
                 .join(" "),
         )
+    }
+}
+
+fn common(v: &Variable) -> Common {
+    Common {
+        name: v.name,
+        vr: v.vr,
+        description: v.full_description(),
+        causality: v.causality.name(),
+        variability: v.variability.name(),
+        // Inputs have no `initial`; the others state it although some are defaults.
+        initial: match v.causality {
+            Causality::Input => None,
+            _ => v.initial.map(Initial::name),
+        },
     }
 }
 
@@ -187,7 +225,7 @@ fn type_element(l: &Listing, v: &Variable, start: Option<String>, nominals: &[f6
         Kind::Real => {
             let (nominal, derivative) = match v.slot {
                 Slot::State(s) => (s.index(l.system).map(|i| num(nominals[i])), None),
-                Slot::Derivative(s) => (None, s.index(l.system).map(|i| l.state_index(i))),
+                Slot::Derivative(s) => (None, s.index(l.system).map(|i| l.state_ref(i))),
                 _ => (None, None),
             };
             TypeElement::Real(RealAttributes {
@@ -213,30 +251,35 @@ fn type_element(l: &Listing, v: &Variable, start: Option<String>, nominals: &[f6
     }
 }
 
-fn model_variables(l: &Listing) -> ModelVariables {
+/// Every variable of the listing with its type element, start values from a fresh instance.
+fn typed_variables(l: &Listing) -> impl Iterator<Item = (Common, TypeElement)> + '_ {
     let mut core = AnyCore::new(l.system, FmuType::CoSimulation);
     let nominals = core.state_nominals();
-    let mut variables = Vec::new();
-    for v in &l.vars {
+    l.vars.iter().map(move |v| {
         let start = start_value(&mut core, v);
-        variables.push(ScalarVariable {
-            name: v.name,
-            vr: v.vr,
-            description: v.full_description(),
-            causality: v.causality.name(),
-            variability: v.variability.name(),
-            // Inputs have no `initial`; the others state it although some are defaults.
-            initial: match v.causality {
-                Causality::Input => None,
-                _ => v.initial.map(Initial::name),
-            },
-            ty: type_element(l, v, start, &nominals),
-        });
-    }
-    ModelVariables { variables }
+        (common(v), type_element(l, v, start, &nominals))
+    })
 }
 
-fn model_structure(l: &Listing) -> ModelStructure {
+fn model_variables(l: &Listing) -> ModelVariables {
+    ModelVariables {
+        variables: typed_variables(l)
+            .map(|(common, ty)| ScalarVariable { common, ty })
+            .collect(),
+    }
+}
+
+/// An entry of `<ModelStructure>`: the variable's reference and its dependencies.
+type UnknownRef = (u32, Option<String>);
+
+/// The three lists of `<ModelStructure>`, as both versions order them.
+struct Structure {
+    outputs: Vec<UnknownRef>,
+    derivatives: Vec<UnknownRef>,
+    initial_unknowns: Vec<UnknownRef>,
+}
+
+fn structure(l: &Listing) -> Structure {
     let deps = dependencies(l.system);
     let mut outputs = Vec::new();
     for (k, v) in l.vars.iter().enumerate() {
@@ -244,32 +287,27 @@ fn model_structure(l: &Listing) -> ModelStructure {
             continue;
         }
         let dependencies = match v.slot {
-            Slot::State(_) => Some((k + 1).to_string()),
+            Slot::State(_) => Some(l.reference(k).to_string()),
             Slot::Output(o) => {
                 let (s, r) = &deps.outputs[o.index()];
                 l.list(s, r)
             }
             _ => None,
         };
-        outputs.push(Unknown {
-            index: k + 1,
-            dependencies,
-        });
+        outputs.push((l.reference(k), dependencies));
     }
     let derivatives = (0..l.system.n_states())
         .map(|i| {
-            let index = l.index_of(
+            let r = l.reference_of(
                 |v| matches!(v.slot, Slot::Derivative(s) if s.index(l.system) == Some(i)),
             );
             let (s, u) = &deps.derivatives[i];
-            Unknown {
-                index,
-                dependencies: l.list(s, u),
-            }
+            (r, l.list(s, u))
         })
         .collect();
-    // FMI 2.0 section 2.2.8: calculated outputs, calculated parameters and the calculated
-    // state derivatives, in index order; they depend on all knowns (parameters, start values).
+    // FMI 2.0 section 2.2.8, FMI 3.0 section 2.4.8.3: calculated outputs, calculated
+    // parameters and the calculated state derivatives, in index order; they depend on all
+    // knowns (parameters, start values).
     let initial_unknowns = l
         .vars
         .iter()
@@ -281,20 +319,44 @@ fn model_structure(l: &Listing) -> ModelStructure {
                     Causality::Output | Causality::CalculatedParameter | Causality::Local
                 )
         })
-        .map(|(k, _)| Unknown {
-            index: k + 1,
-            dependencies: None,
-        })
+        .map(|(k, _)| (l.reference(k), None))
         .collect();
-    ModelStructure {
-        outputs: Unknowns { unknowns: outputs },
-        derivatives: Unknowns {
-            unknowns: derivatives,
-        },
-        initial_unknowns: Unknowns {
-            unknowns: initial_unknowns,
-        },
+    Structure {
+        outputs,
+        derivatives,
+        initial_unknowns,
     }
+}
+
+fn model_structure(l: &Listing) -> ModelStructure {
+    let unknowns = |list: Vec<UnknownRef>| Unknowns {
+        unknowns: list
+            .into_iter()
+            .map(|(index, dependencies)| Unknown {
+                index,
+                dependencies,
+            })
+            .collect(),
+    };
+    let s = structure(l);
+    ModelStructure {
+        outputs: unknowns(s.outputs),
+        derivatives: unknowns(s.derivatives),
+        initial_unknowns: unknowns(s.initial_unknowns),
+    }
+}
+
+/// Every enumeration type's items, with their values from 1.
+fn enumeration_items(e: &EnumType) -> Vec<Item> {
+    e.items()
+        .into_iter()
+        .enumerate()
+        .map(|(i, (name, description))| Item {
+            name,
+            value: i as i64 + 1,
+            description,
+        })
+        .collect()
 }
 
 fn type_definitions() -> TypeDefinitions {
@@ -305,16 +367,7 @@ fn type_definitions() -> TypeDefinitions {
                 name: e.type_name(),
                 description: e.description(),
                 enumeration: EnumerationType {
-                    items: e
-                        .items()
-                        .into_iter()
-                        .enumerate()
-                        .map(|(i, (name, description))| Item {
-                            name,
-                            value: i as i32 + 1,
-                            description,
-                        })
-                        .collect(),
+                    items: enumeration_items(e),
                 },
             })
             .collect(),
@@ -350,14 +403,28 @@ fn co_simulation(id: &'static str) -> CoSimulation {
     }
 }
 
-/// The model description of `system` with `guid` as XML text.
-pub fn render(system: System, guid: &str) -> String {
-    let listing = Listing::new(system);
-    let id = model_identifier(system);
-    let md = ModelDescription {
-        fmi_version: "2.0",
-        model_name: id,
-        guid: guid.to_string(),
+/// The elements of a model description whose form depends on the version.
+struct Parts<V: Version> {
+    model_exchange: V::ModelExchange,
+    co_simulation: V::CoSimulation,
+    types: V::TypeDefinitions,
+    variables: V::ModelVariables,
+    structure: V::ModelStructure,
+}
+
+/// The model description of `system` with what both versions write alike; no GUID, token or
+/// event-indicator count. `category` words a log category's description.
+fn model_description<V: Version>(
+    system: System,
+    fmi_version: &'static str,
+    category: fn(&'static str) -> Cow<'static, str>,
+    parts: Parts<V>,
+) -> ModelDescription<V> {
+    ModelDescription {
+        fmi_version,
+        model_name: model_identifier(system),
+        guid: None,
+        instantiation_token: None,
         description: model_summary(system),
         author: AUTHOR,
         version: env!("CARGO_PKG_VERSION"),
@@ -370,17 +437,17 @@ pub fn render(system: System, guid: &str) -> String {
         generation_tool: format!("motion-stage fmu-build {}", env!("CARGO_PKG_VERSION")),
         generation_date: GENERATION_DATE,
         naming: "flat",
-        event_indicators: 0,
-        model_exchange: model_exchange(id),
-        co_simulation: co_simulation(id),
+        event_indicators: None,
+        model_exchange: parts.model_exchange,
+        co_simulation: parts.co_simulation,
         units: unit_definitions(),
-        types: type_definitions(),
+        types: parts.types,
         log_categories: LogCategories {
             categories: LogCategory::ALL
                 .iter()
                 .map(|c| Category {
                     name: c.name(),
-                    description: c.description(),
+                    description: category(c.description()),
                 })
                 .collect(),
         },
@@ -390,9 +457,13 @@ pub fn render(system: System, guid: &str) -> String {
             tolerance: num(DEFAULT_REL_TOL),
             step: num(1e-3),
         },
-        variables: model_variables(&listing),
-        structure: model_structure(&listing),
-    };
+        variables: parts.variables,
+        structure: parts.structure,
+    }
+}
+
+/// `md` as an XML document.
+fn xml<V: Version>(md: &ModelDescription<V>) -> String {
     let mut text = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let mut ser = quick_xml::se::Serializer::new(&mut text);
     ser.indent(' ', 2);
@@ -400,4 +471,22 @@ pub fn render(system: System, guid: &str) -> String {
     let _ = md.serialize(ser);
     text.push('\n');
     text
+}
+
+/// The model description of `system` with `guid` as XML text.
+pub fn render(system: System, guid: &str) -> String {
+    let listing = Listing::new(system, Reference::Index);
+    let id = model_identifier(system);
+    let parts = Parts::<Fmi2> {
+        model_exchange: model_exchange(id),
+        co_simulation: co_simulation(id),
+        types: type_definitions(),
+        variables: model_variables(&listing),
+        structure: model_structure(&listing),
+    };
+    xml(&ModelDescription {
+        guid: Some(guid.to_string()),
+        event_indicators: Some(0),
+        ..model_description(system, "2.0", Cow::Borrowed, parts)
+    })
 }

@@ -1,17 +1,37 @@
-//! The FMI 2.0 model description schema as serde structs: XML attributes are the `@` fields,
-//! elements the others. Only the subset this FMU writes; [`super::render`] fills it.
+//! The model description schemas as serde structs: XML attributes are the `@` fields, elements
+//! the others. Only the subset this FMU writes; [`super::render`] fills it. The document and
+//! every element that FMI 2.0 and FMI 3.0 write alike are here, with the FMI 2.0 forms of the
+//! others; the FMI 3.0 forms are in [`super::schema3`].
 
 use serde::Serialize;
+use std::borrow::Cow;
 
+/// The elements whose structure differs between the versions.
+pub trait Version {
+    type ModelExchange: Serialize;
+    type CoSimulation: Serialize;
+    type TypeDefinitions: Serialize;
+    type ModelVariables: Serialize;
+    type ModelStructure: Serialize;
+}
+
+/// `<fmiModelDescription>` of either version.
 #[derive(Serialize)]
-#[serde(rename = "fmiModelDescription")]
-pub struct ModelDescription {
+#[serde(rename = "fmiModelDescription", bound = "")]
+pub struct ModelDescription<V: Version> {
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: &'static str,
     #[serde(rename = "@modelName")]
     pub model_name: &'static str,
-    #[serde(rename = "@guid")]
-    pub guid: String,
+    /// FMI 2.0 only.
+    #[serde(rename = "@guid", skip_serializing_if = "Option::is_none")]
+    pub guid: Option<String>,
+    /// FMI 3.0 only: its name for the GUID.
+    #[serde(
+        rename = "@instantiationToken",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub instantiation_token: Option<String>,
     #[serde(rename = "@description")]
     pub description: &'static str,
     #[serde(rename = "@author")]
@@ -28,24 +48,39 @@ pub struct ModelDescription {
     pub generation_date: &'static str,
     #[serde(rename = "@variableNamingConvention")]
     pub naming: &'static str,
-    #[serde(rename = "@numberOfEventIndicators")]
-    pub event_indicators: u32,
+    /// FMI 2.0 only (FMI 3.0 asks the instance).
+    #[serde(
+        rename = "@numberOfEventIndicators",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub event_indicators: Option<u32>,
     #[serde(rename = "ModelExchange")]
-    pub model_exchange: ModelExchange,
+    pub model_exchange: V::ModelExchange,
     #[serde(rename = "CoSimulation")]
-    pub co_simulation: CoSimulation,
+    pub co_simulation: V::CoSimulation,
     #[serde(rename = "UnitDefinitions")]
     pub units: UnitDefinitions,
     #[serde(rename = "TypeDefinitions")]
-    pub types: TypeDefinitions,
+    pub types: V::TypeDefinitions,
     #[serde(rename = "LogCategories")]
     pub log_categories: LogCategories,
     #[serde(rename = "DefaultExperiment")]
     pub default_experiment: DefaultExperiment,
     #[serde(rename = "ModelVariables")]
-    pub variables: ModelVariables,
+    pub variables: V::ModelVariables,
     #[serde(rename = "ModelStructure")]
-    pub structure: ModelStructure,
+    pub structure: V::ModelStructure,
+}
+
+/// FMI 2.0's forms of the elements that differ.
+pub struct Fmi2;
+
+impl Version for Fmi2 {
+    type ModelExchange = ModelExchange;
+    type CoSimulation = CoSimulation;
+    type TypeDefinitions = TypeDefinitions;
+    type ModelVariables = ModelVariables;
+    type ModelStructure = ModelStructure;
 }
 
 #[derive(Serialize)]
@@ -150,12 +185,13 @@ pub struct EnumerationType {
     pub items: Vec<Item>,
 }
 
+/// An enumeration item (`xs:int` in FMI 2.0, `xs:long` in FMI 3.0).
 #[derive(Serialize)]
 pub struct Item {
     #[serde(rename = "@name")]
     pub name: &'static str,
     #[serde(rename = "@value")]
-    pub value: i32,
+    pub value: i64,
     #[serde(rename = "@description")]
     pub description: &'static str,
 }
@@ -166,12 +202,13 @@ pub struct LogCategories {
     pub categories: Vec<Category>,
 }
 
+/// A log category; FMI 3.0 rewords the description.
 #[derive(Serialize)]
 pub struct Category {
     #[serde(rename = "@name")]
     pub name: &'static str,
     #[serde(rename = "@description")]
-    pub description: &'static str,
+    pub description: Cow<'static, str>,
 }
 
 #[derive(Serialize)]
@@ -192,20 +229,28 @@ pub struct ModelVariables {
     pub variables: Vec<ScalarVariable>,
 }
 
+/// The attributes of every variable (FMI 2.0's ScalarVariable, FMI 3.0's AbstractVariable).
 #[derive(Serialize)]
-pub struct ScalarVariable {
+pub struct Common {
     #[serde(rename = "@name")]
     pub name: &'static str,
     #[serde(rename = "@valueReference")]
     pub vr: u32,
     #[serde(rename = "@description")]
-    pub description: std::borrow::Cow<'static, str>,
+    pub description: Cow<'static, str>,
     #[serde(rename = "@causality")]
     pub causality: &'static str,
     #[serde(rename = "@variability")]
     pub variability: &'static str,
     #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
     pub initial: Option<&'static str>,
+}
+
+/// FMI 2.0: the type is a child element; FMI 3.0 names the variable element by its type.
+#[derive(Serialize)]
+pub struct ScalarVariable {
+    #[serde(flatten)]
+    pub common: Common,
     #[serde(rename = "$value")]
     pub ty: TypeElement,
 }
@@ -232,8 +277,9 @@ pub struct RealAttributes {
     pub nominal: Option<String>,
     #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
+    /// The state this is the derivative of: its index (FMI 2.0) or value reference (FMI 3.0).
     #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
-    pub derivative: Option<usize>,
+    pub derivative: Option<u32>,
 }
 
 #[derive(Serialize)]
@@ -276,10 +322,11 @@ pub struct Unknowns {
     pub unknowns: Vec<Unknown>,
 }
 
+/// An entry of `<ModelStructure>`, FMI 2.0: the variable by its index (1-based).
 #[derive(Serialize)]
 pub struct Unknown {
     #[serde(rename = "@index")]
-    pub index: usize,
+    pub index: u32,
     #[serde(rename = "@dependencies", skip_serializing_if = "Option::is_none")]
     pub dependencies: Option<String>,
 }

@@ -1,53 +1,22 @@
-//! The FMI 3.0 model description schema (`fmi3ModelDescription.xsd`, 3.0.2) as serde structs:
-//! XML attributes are the `@` fields, elements the others. Only the subset this FMU writes;
-//! the parts that FMI 3.0 kept from FMI 2.0 (units, default experiment) are
-//! the structs of [`super::schema`].
+//! The FMI 3.0 forms (`fmi3ModelDescription.xsd`, 3.0.2) of the elements that differ from
+//! FMI 2.0's; the document and the shared elements are in [`super::schema`].
 
 use serde::Serialize;
 
-use super::schema::{DefaultExperiment, UnitDefinitions};
+use super::schema::{
+    Common, EnumerationAttributes, IntegerAttributes, Item, RealAttributes, Start, TypeElement,
+    Version,
+};
 
-#[derive(Serialize)]
-#[serde(rename = "fmiModelDescription")]
-pub struct ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    pub fmi_version: &'static str,
-    #[serde(rename = "@modelName")]
-    pub model_name: &'static str,
-    #[serde(rename = "@instantiationToken")]
-    pub instantiation_token: String,
-    #[serde(rename = "@description")]
-    pub description: &'static str,
-    #[serde(rename = "@author")]
-    pub author: &'static str,
-    #[serde(rename = "@version")]
-    pub version: &'static str,
-    #[serde(rename = "@copyright")]
-    pub copyright: String,
-    #[serde(rename = "@license")]
-    pub license: &'static str,
-    #[serde(rename = "@generationTool")]
-    pub generation_tool: String,
-    #[serde(rename = "@generationDateAndTime")]
-    pub generation_date: &'static str,
-    #[serde(rename = "@variableNamingConvention")]
-    pub naming: &'static str,
-    #[serde(rename = "ModelExchange")]
-    pub model_exchange: ModelExchange,
-    #[serde(rename = "CoSimulation")]
-    pub co_simulation: CoSimulation,
-    #[serde(rename = "UnitDefinitions")]
-    pub units: UnitDefinitions,
-    #[serde(rename = "TypeDefinitions")]
-    pub types: TypeDefinitions,
-    #[serde(rename = "LogCategories")]
-    pub log_categories: LogCategories,
-    #[serde(rename = "DefaultExperiment")]
-    pub default_experiment: DefaultExperiment,
-    #[serde(rename = "ModelVariables")]
-    pub variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    pub structure: ModelStructure,
+/// FMI 3.0's forms of the elements that differ.
+pub struct Fmi3;
+
+impl Version for Fmi3 {
+    type ModelExchange = ModelExchange;
+    type CoSimulation = CoSimulation;
+    type TypeDefinitions = TypeDefinitions;
+    type ModelVariables = ModelVariables;
+    type ModelStructure = ModelStructure;
 }
 
 /// The attributes common to `<ModelExchange>` and `<CoSimulation>` (fmi3InterfaceType.xsd).
@@ -102,26 +71,12 @@ pub struct CoSimulation {
 }
 
 #[derive(Serialize)]
-pub struct LogCategories {
-    #[serde(rename = "Category")]
-    pub categories: Vec<Category>,
-}
-
-/// A log category; its description in the FMI 3.0 wording.
-#[derive(Serialize)]
-pub struct Category {
-    #[serde(rename = "@name")]
-    pub name: &'static str,
-    #[serde(rename = "@description")]
-    pub description: String,
-}
-
-#[derive(Serialize)]
 pub struct TypeDefinitions {
     #[serde(rename = "EnumerationType")]
     pub types: Vec<EnumerationType>,
 }
 
+/// FMI 3.0: the items directly in the type, without FMI 2.0's `<Enumeration>` level.
 #[derive(Serialize)]
 pub struct EnumerationType {
     #[serde(rename = "@name")]
@@ -133,16 +88,6 @@ pub struct EnumerationType {
 }
 
 #[derive(Serialize)]
-pub struct Item {
-    #[serde(rename = "@name")]
-    pub name: &'static str,
-    #[serde(rename = "@value")]
-    pub value: i64,
-    #[serde(rename = "@description")]
-    pub description: &'static str,
-}
-
-#[derive(Serialize)]
 pub struct ModelVariables {
     #[serde(rename = "$value")]
     pub variables: Vec<Variable>,
@@ -151,78 +96,31 @@ pub struct ModelVariables {
 /// One variable: the element name is its type.
 #[derive(Serialize)]
 pub enum Variable {
-    Float64(Float64),
-    Int32(Int32),
-    Boolean(Boolean),
-    Enumeration(Enumeration),
+    Float64(Typed<RealAttributes>),
+    Int32(Typed<IntegerAttributes>),
+    Boolean(Typed<Start>),
+    Enumeration(Typed<EnumerationAttributes>),
 }
 
-/// The attributes of every variable (fmi3AbstractVariable).
+/// A variable element: the common attributes, then those of its type.
 #[derive(Serialize)]
-pub struct Common {
-    #[serde(rename = "@name")]
-    pub name: &'static str,
-    #[serde(rename = "@valueReference")]
-    pub vr: u32,
-    #[serde(rename = "@description")]
-    pub description: std::borrow::Cow<'static, str>,
-    #[serde(rename = "@causality")]
-    pub causality: &'static str,
-    #[serde(rename = "@variability")]
-    pub variability: &'static str,
-    #[serde(rename = "@initial", skip_serializing_if = "Option::is_none")]
-    pub initial: Option<&'static str>,
-}
-
-#[derive(Serialize)]
-pub struct Float64 {
+pub struct Typed<A> {
     #[serde(flatten)]
     pub common: Common,
-    #[serde(rename = "@unit", skip_serializing_if = "Option::is_none")]
-    pub unit: Option<&'static str>,
-    #[serde(rename = "@displayUnit", skip_serializing_if = "Option::is_none")]
-    pub display_unit: Option<&'static str>,
-    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
-    pub min: Option<String>,
-    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
-    pub max: Option<String>,
-    #[serde(rename = "@nominal", skip_serializing_if = "Option::is_none")]
-    pub nominal: Option<String>,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-    /// The value reference of the state this is the derivative of.
-    #[serde(rename = "@derivative", skip_serializing_if = "Option::is_none")]
-    pub derivative: Option<u32>,
+    #[serde(flatten)]
+    pub attributes: A,
 }
 
-#[derive(Serialize)]
-pub struct Int32 {
-    #[serde(flatten)]
-    pub common: Common,
-    #[serde(rename = "@min", skip_serializing_if = "Option::is_none")]
-    pub min: Option<i32>,
-    #[serde(rename = "@max", skip_serializing_if = "Option::is_none")]
-    pub max: Option<i32>,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-}
-
-#[derive(Serialize)]
-pub struct Boolean {
-    #[serde(flatten)]
-    pub common: Common,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-}
-
-#[derive(Serialize)]
-pub struct Enumeration {
-    #[serde(flatten)]
-    pub common: Common,
-    #[serde(rename = "@declaredType")]
-    pub declared_type: &'static str,
-    #[serde(rename = "@start", skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
+impl Variable {
+    /// The FMI 3.0 element of the FMI 2.0 type `ty` (Real is Float64, Integer Int32).
+    pub fn new(common: Common, ty: TypeElement) -> Self {
+        match ty {
+            TypeElement::Real(attributes) => Self::Float64(Typed { common, attributes }),
+            TypeElement::Integer(attributes) => Self::Int32(Typed { common, attributes }),
+            TypeElement::Boolean(attributes) => Self::Boolean(Typed { common, attributes }),
+            TypeElement::Enumeration(attributes) => Self::Enumeration(Typed { common, attributes }),
+        }
+    }
 }
 
 /// `<ModelStructure>`: the element name of each entry is its role, in the schema's order
@@ -240,6 +138,7 @@ pub enum Entry {
     InitialUnknown(UnknownAttributes),
 }
 
+/// FMI 3.0 names the variable by its value reference, not its index.
 #[derive(Serialize)]
 pub struct UnknownAttributes {
     #[serde(rename = "@valueReference")]

@@ -1,14 +1,11 @@
 //! The FMI 3.0 model description: the same variable table, units, enumerations, start values
-//! and dependencies as the FMI 2.0 one ([`super`]), in the FMI 3.0 schema ([`super::super::schema3`]):
-//! typed variable elements, value references instead of indices in `ModelStructure`, and the
-//! independent variable `time` (value reference [`VR_TIME`], which FMI 3.0 requires).
-
-use serde::Serialize;
-use std::collections::BTreeSet;
+//! and dependencies as the FMI 2.0 one ([`super`]), in the FMI 3.0 forms of
+//! [`super::super::schema3`]: typed variable elements, value references instead of indices in
+//! `ModelStructure`, and the independent variable `time` (value reference [`VR_TIME`], which
+//! FMI 3.0 requires).
 
 use super::super::schema3::{
-    Boolean, Category, CoSimulation, Common, Entry, Enumeration, EnumerationType, Float64, Int32,
-    Interface, Item, LogCategories, ModelDescription, ModelExchange, ModelStructure,
+    CoSimulation, Entry, EnumerationType, Fmi3, Interface, ModelExchange, ModelStructure,
     ModelVariables, TypeDefinitions, UnknownAttributes, Variable as Variable3,
 };
 use super::*;
@@ -18,91 +15,16 @@ use crate::instance::v3::fmi3_text;
 /// table, whose value references start at 1).
 pub const VR_TIME: u32 = 0;
 
-/// Value reference of the state at position `i` of `system`'s state vector.
-fn state_vr(l: &Listing, i: usize) -> u32 {
-    let s = StateVar::of_system(l.system).get(i).copied();
-    l.vars
-        .iter()
-        .find(|v| s.is_some_and(|s| v.slot == Slot::State(s)))
-        .map_or(0, |v| v.vr)
-}
-
-fn input_vr(l: &Listing, k: usize) -> u32 {
-    l.vars
-        .iter()
-        .find(|v| v.slot == Slot::Input(InputVar::ALL[k]))
-        .map_or(0, |v| v.vr)
-}
-
-/// `"a b c"`: the value references of the given states and inputs, ascending.
-fn vr_list(l: &Listing, states: &[usize], inputs: &[usize]) -> Option<String> {
-    let mut vrs: BTreeSet<u32> = states.iter().map(|&i| state_vr(l, i)).collect();
-    vrs.extend(inputs.iter().map(|&k| input_vr(l, k)));
-    Some(
-        vrs.iter()
-            .map(|v| v.to_string())
-            .collect::<Vec<_>>()
-            .join(" "),
-    )
-}
-
-fn variable(l: &Listing, v: &Variable, start: Option<String>, nominals: &[f64]) -> Variable3 {
-    let common = Common {
-        name: v.name,
-        vr: v.vr,
-        description: v.full_description(),
-        causality: v.causality.name(),
-        variability: v.variability.name(),
-        initial: match v.causality {
-            Causality::Input => None,
-            _ => v.initial.map(Initial::name),
-        },
-    };
-    match v.kind {
-        Kind::Real => {
-            let (nominal, derivative) = match v.slot {
-                Slot::State(s) => (s.index(l.system).map(|i| num(nominals[i])), None),
-                Slot::Derivative(s) => (None, s.index(l.system).map(|i| state_vr(l, i))),
-                _ => (None, None),
-            };
-            Variable3::Float64(Float64 {
-                common,
-                unit: v.unit,
-                display_unit: v.display_unit,
-                min: v.min().map(num),
-                max: v.max.map(num),
-                nominal,
-                start,
-                derivative,
-            })
-        }
-        Kind::Integer => Variable3::Int32(Int32 {
-            common,
-            min: v.option_type().map(|_| 1),
-            max: v.option_type().map(|e| e.items().len() as i32),
-            start,
-        }),
-        Kind::Boolean => Variable3::Boolean(Boolean { common, start }),
-        Kind::Enumeration(e) => Variable3::Enumeration(Enumeration {
-            common,
-            declared_type: e.type_name(),
-            start,
-        }),
-    }
-}
-
 fn model_variables(l: &Listing) -> ModelVariables {
-    let mut core = AnyCore::new(l.system, FmuType::CoSimulation);
-    let nominals = core.state_nominals();
-    let mut variables = vec![Variable3::Float64(Float64 {
-        common: Common {
-            name: "time",
-            vr: VR_TIME,
-            description: "simulation time".into(),
-            causality: "independent",
-            variability: "continuous",
-            initial: None,
-        },
+    let time = Common {
+        name: "time",
+        vr: VR_TIME,
+        description: "simulation time".into(),
+        causality: "independent",
+        variability: "continuous",
+        initial: None,
+    };
+    let seconds = TypeElement::Real(RealAttributes {
         unit: Some("s"),
         display_unit: None,
         min: None,
@@ -110,61 +32,33 @@ fn model_variables(l: &Listing) -> ModelVariables {
         nominal: None,
         start: None,
         derivative: None,
-    })];
-    for v in &l.vars {
-        let start = start_value(&mut core, v);
-        variables.push(variable(l, v, start, &nominals));
+    });
+    ModelVariables {
+        variables: std::iter::once((time, seconds))
+            .chain(typed_variables(l))
+            .map(|(common, ty)| Variable3::new(common, ty))
+            .collect(),
     }
-    ModelVariables { variables }
 }
 
 fn model_structure(l: &Listing) -> ModelStructure {
-    let deps = dependencies(l.system);
-    let mut entries = Vec::new();
-    for v in &l.vars {
-        if v.causality != Causality::Output {
-            continue;
-        }
-        let dependencies = match v.slot {
-            Slot::State(_) => Some(v.vr.to_string()),
-            Slot::Output(o) => {
-                let (s, r) = &deps.outputs[o.index()];
-                vr_list(l, s, r)
-            }
-            _ => None,
-        };
-        entries.push(Entry::Output(UnknownAttributes {
-            vr: v.vr,
-            dependencies,
-        }));
-    }
-    for i in 0..l.system.n_states() {
-        let vr = l
-            .vars
-            .iter()
-            .find(|v| matches!(v.slot, Slot::Derivative(s) if s.index(l.system) == Some(i)))
-            .map_or(0, |v| v.vr);
-        let (s, u) = &deps.derivatives[i];
-        entries.push(Entry::ContinuousStateDerivative(UnknownAttributes {
-            vr,
-            dependencies: vr_list(l, s, u),
-        }));
-    }
-    // FMI 3.0 section 2.4.8.3: calculated outputs, calculated parameters and the calculated
-    // state derivatives; they depend on all knowns (parameters, start values).
-    for v in &l.vars {
-        if v.initial == Some(Initial::Calculated)
-            && matches!(
-                v.causality,
-                Causality::Output | Causality::CalculatedParameter | Causality::Local
-            )
-        {
-            entries.push(Entry::InitialUnknown(UnknownAttributes {
-                vr: v.vr,
-                dependencies: None,
-            }));
-        }
-    }
+    let s = structure(l);
+    let entry = |(vr, dependencies)| UnknownAttributes { vr, dependencies };
+    let entries = s
+        .outputs
+        .into_iter()
+        .map(|u| Entry::Output(entry(u)))
+        .chain(
+            s.derivatives
+                .into_iter()
+                .map(|u| Entry::ContinuousStateDerivative(entry(u))),
+        )
+        .chain(
+            s.initial_unknowns
+                .into_iter()
+                .map(|u| Entry::InitialUnknown(entry(u))),
+        )
+        .collect();
     ModelStructure { entries }
 }
 
@@ -175,16 +69,7 @@ fn type_definitions() -> TypeDefinitions {
             .map(|e| EnumerationType {
                 name: e.type_name(),
                 description: e.description(),
-                items: e
-                    .items()
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, (name, description))| Item {
-                        name,
-                        value: i as i64 + 1,
-                        description,
-                    })
-                    .collect(),
+                items: enumeration_items(e),
             })
             .collect(),
     }
@@ -205,24 +90,9 @@ fn interface(id: &'static str) -> Interface {
 
 /// The FMI 3.0 model description of `system` with `token` as XML text.
 pub fn render3(system: System, token: &str) -> String {
-    let listing = Listing::new(system);
+    let listing = Listing::new(system, Reference::ValueReference);
     let id = model_identifier(system);
-    let md = ModelDescription {
-        fmi_version: "3.0",
-        model_name: id,
-        instantiation_token: token.to_string(),
-        description: model_summary(system),
-        author: AUTHOR,
-        version: env!("CARGO_PKG_VERSION"),
-        copyright: format!(
-            "Copyright (c) {} {AUTHOR}; {} license",
-            &GENERATION_DATE[..4],
-            env!("CARGO_PKG_LICENSE")
-        ),
-        license: env!("CARGO_PKG_LICENSE"),
-        generation_tool: format!("motion-stage fmu-build {}", env!("CARGO_PKG_VERSION")),
-        generation_date: GENERATION_DATE,
-        naming: "flat",
+    let parts = Parts::<Fmi3> {
         model_exchange: ModelExchange {
             common: interface(id),
             needs_completed_integrator_step: "false",
@@ -238,31 +108,12 @@ pub fn render3(system: System, token: &str) -> String {
             has_event_mode: "false",
             evaluate_discrete_states: "false",
         },
-        units: unit_definitions(),
         types: type_definitions(),
-        log_categories: LogCategories {
-            categories: LogCategory::ALL
-                .iter()
-                .map(|c| Category {
-                    name: c.name(),
-                    description: fmi3_text(c.description()).into_owned(),
-                })
-                .collect(),
-        },
-        default_experiment: DefaultExperiment {
-            start: num(0.0),
-            stop: num(2.0),
-            tolerance: num(DEFAULT_REL_TOL),
-            step: num(1e-3),
-        },
         variables: model_variables(&listing),
         structure: model_structure(&listing),
     };
-    let mut text = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    let mut ser = quick_xml::se::Serializer::new(&mut text);
-    ser.indent(' ', 2);
-    // Serializing these plain structs cannot fail; an empty document would fail validation.
-    let _ = md.serialize(ser);
-    text.push('\n');
-    text
+    xml(&ModelDescription {
+        instantiation_token: Some(token.to_string()),
+        ..model_description(system, "3.0", fmi3_text, parts)
+    })
 }
