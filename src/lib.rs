@@ -11,6 +11,9 @@
 #![deny(unsafe_code)]
 
 pub mod analysis;
+#[cfg(any(feature = "fmi2", feature = "fmi3"))]
+#[allow(unsafe_code)]
+mod ffi;
 #[cfg(feature = "fmi2")]
 #[allow(unsafe_code)]
 pub mod fmi2;

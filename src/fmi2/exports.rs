@@ -7,32 +7,29 @@
 //! each pointer either NULL (checked: an error, never a dereference) or valid for the length that
 //! FMI 2.0 gives it (`nvr` values, a NUL-terminated string, one output value), as `fmi2Functions.h`
 //! requires. Component and FMU-state handles are never dereferenced: they are looked up in
-//! [`super::handles`], so any value is safe to pass, and the functions that take nothing else are
+//! registries ([`crate::ffi::handles`]), so any value is safe to pass, and the functions that take nothing else are
 //! safe to call.
 #![allow(non_snake_case, non_upper_case_globals)]
 
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::handles::{Registry, CAPACITY, COMPONENT_KIND, STATE_KIND};
 use super::types::*;
+use crate::ffi::handles::{Registry, CAPACITY};
+use crate::ffi::{self, c_string, out_ptr, slice, slice_mut, str_arg, tri, Component};
 use crate::instance::fmu_state::FmuState;
 use crate::instance::{
     func, EventInfo, FmuType, Instance, LogSink, Status, StatusKind, StatusValue,
 };
 
-struct Component {
-    instance: Instance,
-}
+/// The kind bits of the FMI 2.0 registries, so that a state handle is never taken for a
+/// component.
+const COMPONENT_KIND: usize = 0x5;
+const STATE_KIND: usize = 0xA;
 
-// SAFETY: FMI 2.0 lets the importer call an instance from any thread, one call at a time; the
-// only non-Send parts are the importer's logger and environment pointers, which it gave for
-// exactly that use.
-unsafe impl Send for Component {}
-
-/// Every live instance and FMU state, behind opaque handles (see [`super::handles`]).
+/// Every live instance and FMU state, behind opaque handles.
 static COMPONENTS: Registry<Component> = Registry::new(COMPONENT_KIND);
 static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
 
@@ -41,11 +38,6 @@ struct CLogger {
     logger: fmi2CallbackLogger,
     env: fmi2ComponentEnvironment,
     name: CString,
-}
-
-/// A C string without interior NULs.
-fn c_string(s: &str) -> CString {
-    CString::new(s.replace('\0', " ")).unwrap_or_default()
 }
 
 impl LogSink for CLogger {
@@ -69,119 +61,21 @@ impl LogSink for CLogger {
     }
 }
 
-fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        format!("panic: {s}")
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        format!("panic: {s}")
-    } else {
-        "panic".to_string()
-    }
-}
-
-/// The component behind the handle `c`, if it is a live one (never for NULL, a freed instance,
-/// an FMU state or any other value).
-fn component<'a>(c: fmi2Component) -> Option<&'a mut Component> {
-    let p = COMPONENTS.get(c as usize)?;
-    // SAFETY: the registry owns the boxed component until fmi2FreeInstance removes it, and the
-    // importer makes one call at a time on an instance (FMI 2.0), so nothing else aliases it.
-    Some(unsafe { &mut *p })
-}
-
-/// The error barrier of every function that takes a component.
+/// The error barrier of every function that takes an instance ([`ffi::guard`]).
 fn guard(
     c: fmi2Component,
     name: &'static str,
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi2Status {
-    let Some(comp) = component(c) else {
-        return fmi2Error;
-    };
-    match catch_unwind(AssertUnwindSafe(|| f(&mut comp.instance))) {
-        Ok(s) => s as fmi2Status,
-        Err(p) => {
-            let text = panic_text(p.as_ref());
-            let _ = catch_unwind(AssertUnwindSafe(|| comp.instance.poison(name, &text)));
-            fmi2Error
-        }
-    }
+    ffi::guard(&COMPONENTS, c, name, f) as fmi2Status
 }
 
-/// A slice from a C array; NULL is allowed only for `n == 0`.
-///
-/// # Safety
-/// A non-NULL `p` points to `n` initialized values that stay valid and unaliased for `'a`.
-unsafe fn slice<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *const T,
-    n: usize,
-) -> Result<&'a [T], Status> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
-    }
-    // SAFETY: the caller guarantees `n` valid elements (FMI 2.0 calling convention).
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+fn fmu_state<'a>(s: fmi2FMUstate) -> Option<&'a mut FmuState> {
+    ffi::fmu_state(&STATES, s)
 }
 
-/// # Safety
-/// As [`slice`], for writing.
-unsafe fn slice_mut<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *mut T,
-    n: usize,
-) -> Result<&'a mut [T], Status> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
-    }
-    // SAFETY: as in `slice`, for writing.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// # Safety
-/// A non-NULL `p` points to writable memory of its type, valid for `'a`.
-unsafe fn out_ptr<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *mut T,
-) -> Result<&'a mut T, Status> {
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL"));
-        return Err(Status::Error);
-    }
-    // SAFETY: a non-NULL output argument points to writable memory of its type.
-    Ok(unsafe { &mut *p })
-}
-
-macro_rules! tri {
-    ($e:expr) => {
-        match $e {
-            Ok(v) => v,
-            Err(s) => return s,
-        }
-    };
-}
-
-/// # Safety
-/// A non-NULL `p` is a NUL-terminated string valid for `'a`.
-unsafe fn str_arg<'a>(p: fmi2String) -> Option<&'a str> {
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: a non-NULL fmi2String is NUL-terminated.
-    unsafe { CStr::from_ptr(p) }.to_str().ok()
+fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUstate, Status> {
+    ffi::new_state(&STATES, inst, fname, "fmi2FreeFMUstate", st)
 }
 
 // ----- inquiry -------------------------------------------------------------------------------
@@ -364,8 +258,10 @@ pub extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
 
 // ----- getting and setting values ------------------------------------------------------------
 
-macro_rules! getter {
-    ($fname:ident, $ty:ty, $method:ident) => {
+/// The gets (`value: *mut`, [`slice_mut`]) and sets (`*const`, [`slice`]) of the types this
+/// FMU has variables of.
+macro_rules! values {
+    ($fname:ident, $ptr:ty, $slice:ident, $method:ident) => {
         /// # Safety
         /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
         #[no_mangle]
@@ -373,43 +269,24 @@ macro_rules! getter {
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             nvr: usize,
-            value: *mut $ty,
+            value: $ptr,
         ) -> fmi2Status {
-            guard(c, stringify!($fname), |inst| {
-                let vrs = tri!(unsafe { slice(inst, stringify!($fname), "vr", vr, nvr) });
-                let out = tri!(unsafe { slice_mut(inst, stringify!($fname), "value", value, nvr) });
-                inst.$method(vrs, out)
-            })
-        }
-    };
-}
-
-macro_rules! setter {
-    ($fname:ident, $ty:ty, $method:ident) => {
-        /// # Safety
-        /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            nvr: usize,
-            value: *const $ty,
-        ) -> fmi2Status {
-            guard(c, stringify!($fname), |inst| {
-                let vrs = tri!(unsafe { slice(inst, stringify!($fname), "vr", vr, nvr) });
-                let vals = tri!(unsafe { slice(inst, stringify!($fname), "value", value, nvr) });
+            const F: &str = stringify!($fname);
+            guard(c, F, |inst| {
+                let vrs = tri!(unsafe { slice(inst, F, "vr", vr, nvr) });
+                let vals = tri!(unsafe { $slice(inst, F, "value", value, nvr) });
                 inst.$method(vrs, vals)
             })
         }
     };
 }
 
-getter!(fmi2GetReal, fmi2Real, get_real);
-getter!(fmi2GetInteger, fmi2Integer, get_integer);
-getter!(fmi2GetBoolean, fmi2Boolean, get_boolean);
-setter!(fmi2SetReal, fmi2Real, set_real);
-setter!(fmi2SetInteger, fmi2Integer, set_integer);
-setter!(fmi2SetBoolean, fmi2Boolean, set_boolean);
+values!(fmi2GetReal, *mut fmi2Real, slice_mut, get_real);
+values!(fmi2GetInteger, *mut fmi2Integer, slice_mut, get_integer);
+values!(fmi2GetBoolean, *mut fmi2Boolean, slice_mut, get_boolean);
+values!(fmi2SetReal, *const fmi2Real, slice, set_real);
+values!(fmi2SetInteger, *const fmi2Integer, slice, set_integer);
+values!(fmi2SetBoolean, *const fmi2Boolean, slice, set_boolean);
 
 /// # Safety
 /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
@@ -444,27 +321,6 @@ pub unsafe extern "C" fn fmi2SetString(
 }
 
 // ----- FMU state -----------------------------------------------------------------------------
-
-/// The FMU state behind the handle `s`, if it is a live one.
-fn fmu_state<'a>(s: fmi2FMUstate) -> Option<&'a mut FmuState> {
-    let p = STATES.get(s as usize)?;
-    // SAFETY: the registry owns the boxed state until fmi2FreeFMUstate removes it; the importer
-    // does not use one state in two calls at once.
-    Some(unsafe { &mut *p })
-}
-
-/// Registers a new FMU state; its handle, or an error when the registry is full.
-fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUstate, Status> {
-    match STATES.insert(st) {
-        Some(h) => Ok(h as fmi2FMUstate),
-        None => {
-            inst.log_error(&format!(
-                "{fname}: too many live FMU states ({CAPACITY}); free some with fmi2FreeFMUstate"
-            ));
-            Err(Status::Error)
-        }
-    }
-}
 
 /// # Safety
 /// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).

@@ -11,13 +11,13 @@
 //! functions that take nothing else are safe to call.
 #![allow(non_snake_case, non_upper_case_globals, clippy::too_many_arguments)]
 
-use std::ffi::{CStr, CString};
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
-use super::handles::{Registry, CAPACITY};
 use super::types::*;
+use crate::ffi::handles::{Registry, CAPACITY};
+use crate::ffi::{self, c_string, out_ptr, slice, slice_mut, str_arg, tri, Component};
 use crate::instance::fmu_state::FmuState;
 use crate::instance::v3::{fmi3_text, func3, DiscreteStatesUpdate};
 use crate::instance::{FmuType, Instance, LogSink, Status};
@@ -27,15 +27,6 @@ use crate::instance::{FmuType, Instance, LogSink, Status};
 const INSTANCE_KIND: usize = 0x6;
 const STATE_KIND: usize = 0xB;
 
-struct Component {
-    instance: Instance,
-}
-
-// SAFETY: FMI 3.0 lets the importer call an instance from any thread, one call at a time; the
-// only non-Send parts are the importer's logger and environment pointers, which it gave for
-// exactly that use.
-unsafe impl Send for Component {}
-
 /// Every live instance and FMU state, behind opaque handles.
 static INSTANCES: Registry<Component> = Registry::new(INSTANCE_KIND);
 static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
@@ -44,11 +35,6 @@ static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
 struct CLogger {
     logger: fmi3LogMessageCallback,
     env: fmi3InstanceEnvironment,
-}
-
-/// A C string without interior NULs.
-fn c_string(s: &str) -> CString {
-    CString::new(s.replace('\0', " ")).unwrap_or_default()
 }
 
 impl LogSink for CLogger {
@@ -64,100 +50,21 @@ impl LogSink for CLogger {
     }
 }
 
-fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
-    if let Some(s) = p.downcast_ref::<&str>() {
-        format!("panic: {s}")
-    } else if let Some(s) = p.downcast_ref::<String>() {
-        format!("panic: {s}")
-    } else {
-        "panic".to_string()
-    }
-}
-
-/// The component behind the handle `c`, if it is a live one (never for NULL, a freed instance,
-/// an FMU state or any other value).
-fn component<'a>(c: fmi3Instance) -> Option<&'a mut Component> {
-    let p = INSTANCES.get(c as usize)?;
-    // SAFETY: the registry owns the boxed component until fmi3FreeInstance removes it, and the
-    // importer makes one call at a time on an instance (FMI 3.0), so nothing else aliases it.
-    Some(unsafe { &mut *p })
-}
-
-/// The error barrier of every function that takes an instance.
+/// The error barrier of every function that takes an instance ([`ffi::guard`]).
 fn guard(
     c: fmi3Instance,
     name: &'static str,
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi3Status {
-    let Some(comp) = component(c) else {
-        return fmi3Error;
-    };
-    match catch_unwind(AssertUnwindSafe(|| f(&mut comp.instance))) {
-        Ok(s) => s as fmi3Status,
-        Err(p) => {
-            let text = panic_text(p.as_ref());
-            let _ = catch_unwind(AssertUnwindSafe(|| comp.instance.poison(name, &text)));
-            fmi3Error
-        }
-    }
+    ffi::guard(&INSTANCES, c, name, f) as fmi3Status
 }
 
-/// A slice from a C array; NULL is allowed only for `n == 0`.
-///
-/// # Safety
-/// A non-NULL `p` points to `n` initialized values that stay valid and unaliased for `'a`.
-unsafe fn slice<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *const T,
-    n: usize,
-) -> Result<&'a [T], Status> {
-    if n == 0 {
-        return Ok(&[]);
-    }
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
-    }
-    // SAFETY: the caller guarantees `n` valid elements (FMI 3.0 calling convention).
-    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+fn fmu_state<'a>(s: fmi3FMUState) -> Option<&'a mut FmuState> {
+    ffi::fmu_state(&STATES, s)
 }
 
-/// # Safety
-/// As [`slice`], for writing.
-unsafe fn slice_mut<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *mut T,
-    n: usize,
-) -> Result<&'a mut [T], Status> {
-    if n == 0 {
-        return Ok(&mut []);
-    }
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
-    }
-    // SAFETY: as in `slice`, for writing.
-    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
-}
-
-/// # Safety
-/// A non-NULL `p` points to writable memory of its type, valid for `'a`.
-unsafe fn out_ptr<'a, T>(
-    inst: &Instance,
-    fname: &str,
-    what: &str,
-    p: *mut T,
-) -> Result<&'a mut T, Status> {
-    if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL"));
-        return Err(Status::Error);
-    }
-    // SAFETY: a non-NULL output argument points to writable memory of its type.
-    Ok(unsafe { &mut *p })
+fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi3FMUState, Status> {
+    ffi::new_state(&STATES, inst, fname, "fmi3FreeFMUState", st)
 }
 
 /// The error of a call with NULL output arguments (`(name, is NULL)`), off the fast path.
@@ -166,25 +73,6 @@ fn null_output(inst: &Instance, fname: &str, args: &[(&str, bool)]) -> Status {
     let null: Vec<&str> = args.iter().filter(|a| a.1).map(|a| a.0).collect();
     inst.log_error(&format!("{fname}: {} is NULL", null.join(", ")));
     Status::Error
-}
-
-macro_rules! tri {
-    ($e:expr) => {
-        match $e {
-            Ok(v) => v,
-            Err(s) => return s,
-        }
-    };
-}
-
-/// # Safety
-/// A non-NULL `p` is a NUL-terminated string valid for `'a`.
-unsafe fn str_arg<'a>(p: fmi3String) -> Option<&'a str> {
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: a non-NULL fmi3String is NUL-terminated.
-    unsafe { CStr::from_ptr(p) }.to_str().ok()
 }
 
 // ----- inquiry, logging ----------------------------------------------------------------------
@@ -454,38 +342,23 @@ pub extern "C" fn fmi3Reset(instance: fmi3Instance) -> fmi3Status {
 
 // ----- getting and setting values ------------------------------------------------------------
 
-macro_rules! getter {
-    ($fname:ident, $ty:ty, $method:ident) => {
-        /// # Safety
-        /// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
-        #[no_mangle]
-        pub unsafe extern "C" fn $fname(
-            instance: fmi3Instance,
-            valueReferences: *const fmi3ValueReference,
-            nValueReferences: usize,
-            values: *mut $ty,
-            nValues: usize,
-        ) -> fmi3Status {
-            const F: &str = stringify!($fname);
-            guard(instance, F, |inst| {
-                let vrs = tri!(unsafe {
-                    slice(
-                        inst,
-                        F,
-                        "valueReferences",
-                        valueReferences,
-                        nValueReferences,
-                    )
-                });
-                let out = tri!(unsafe { slice_mut(inst, F, "values", values, nValues) });
-                inst.$method(vrs, out)
-            })
-        }
-    };
+/// The `valueReferences` argument of the value and clock functions.
+///
+/// # Safety
+/// As [`slice`].
+unsafe fn value_references<'a>(
+    inst: &Instance,
+    fname: &str,
+    p: *const fmi3ValueReference,
+    n: usize,
+) -> Result<&'a [fmi3ValueReference], Status> {
+    unsafe { slice(inst, fname, "valueReferences", p, n) }
 }
 
-macro_rules! setter {
-    ($fname:ident, $ty:ty, $method:ident) => {
+/// The gets (`values: *mut`, [`slice_mut`]) and sets (`*const`, [`slice`]) of the types this
+/// FMU has variables of.
+macro_rules! values {
+    ($fname:ident, $ptr:ty, $slice:ident, $method:ident) => {
         /// # Safety
         /// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
         #[no_mangle]
@@ -493,40 +366,34 @@ macro_rules! setter {
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
-            values: *const $ty,
+            values: $ptr,
             nValues: usize,
         ) -> fmi3Status {
             const F: &str = stringify!($fname);
             guard(instance, F, |inst| {
-                let vrs = tri!(unsafe {
-                    slice(
-                        inst,
-                        F,
-                        "valueReferences",
-                        valueReferences,
-                        nValueReferences,
-                    )
-                });
-                let vals = tri!(unsafe { slice(inst, F, "values", values, nValues) });
+                let vrs =
+                    tri!(unsafe { value_references(inst, F, valueReferences, nValueReferences) });
+                let vals = tri!(unsafe { $slice(inst, F, "values", values, nValues) });
                 inst.$method(vrs, vals)
             })
         }
     };
 }
 
-getter!(fmi3GetFloat64, fmi3Float64, get_float64);
-getter!(fmi3GetInt32, fmi3Int32, get_int32);
-getter!(fmi3GetInt64, fmi3Int64, get_int64);
-getter!(fmi3GetBoolean, fmi3Boolean, get_boolean3);
-setter!(fmi3SetFloat64, fmi3Float64, set_float64);
-setter!(fmi3SetInt32, fmi3Int32, set_int32);
-setter!(fmi3SetInt64, fmi3Int64, set_int64);
-setter!(fmi3SetBoolean, fmi3Boolean, set_boolean3);
+values!(fmi3GetFloat64, *mut fmi3Float64, slice_mut, get_float64);
+values!(fmi3GetInt32, *mut fmi3Int32, slice_mut, get_int32);
+values!(fmi3GetInt64, *mut fmi3Int64, slice_mut, get_int64);
+values!(fmi3GetBoolean, *mut fmi3Boolean, slice_mut, get_boolean3);
+values!(fmi3SetFloat64, *const fmi3Float64, slice, set_float64);
+values!(fmi3SetInt32, *const fmi3Int32, slice, set_int32);
+values!(fmi3SetInt64, *const fmi3Int64, slice, set_int64);
+values!(fmi3SetBoolean, *const fmi3Boolean, slice, set_boolean3);
 
-/// The gets and sets of the types this FMU has no variables of: no value references is a call
-/// that does nothing, any value reference an error naming it and its type.
+/// The gets and sets of the types this FMU has no variables of (the arguments between
+/// `nValueReferences` and `nValues` are never read): no value references is a call that does
+/// nothing, any value reference an error naming it and its type.
 macro_rules! no_variables {
-    ($fname:ident, $ptr:ty, $ty:literal, $func:ident) => {
+    ($fname:ident, $ty:literal, $func:ident, $($arg:ident: $argty:ty),*) => {
         /// # Safety
         /// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
         #[no_mangle]
@@ -534,94 +401,38 @@ macro_rules! no_variables {
             instance: fmi3Instance,
             valueReferences: *const fmi3ValueReference,
             nValueReferences: usize,
-            _values: $ptr,
+            $($arg: $argty,)*
             nValues: usize,
         ) -> fmi3Status {
             const F: &str = stringify!($fname);
+            $(let _ = $arg;)*
             guard(instance, F, |inst| {
-                let vrs = tri!(unsafe {
-                    slice(
-                        inst,
-                        F,
-                        "valueReferences",
-                        valueReferences,
-                        nValueReferences,
-                    )
-                });
+                let vrs =
+                    tri!(unsafe { value_references(inst, F, valueReferences, nValueReferences) });
                 inst.no_variables_of(&func3::$func(F), $ty, vrs, nValues)
             })
         }
     };
 }
 
-no_variables!(fmi3GetFloat32, *mut fmi3Float32, "Float32", getter);
-no_variables!(fmi3GetInt8, *mut fmi3Int8, "Int8", getter);
-no_variables!(fmi3GetUInt8, *mut fmi3UInt8, "UInt8", getter);
-no_variables!(fmi3GetInt16, *mut fmi3Int16, "Int16", getter);
-no_variables!(fmi3GetUInt16, *mut fmi3UInt16, "UInt16", getter);
-no_variables!(fmi3GetUInt32, *mut fmi3UInt32, "UInt32", getter);
-no_variables!(fmi3GetUInt64, *mut fmi3UInt64, "UInt64", getter);
-no_variables!(fmi3GetString, *mut fmi3String, "String", getter);
-no_variables!(fmi3SetFloat32, *const fmi3Float32, "Float32", setter);
-no_variables!(fmi3SetInt8, *const fmi3Int8, "Int8", setter);
-no_variables!(fmi3SetUInt8, *const fmi3UInt8, "UInt8", setter);
-no_variables!(fmi3SetInt16, *const fmi3Int16, "Int16", setter);
-no_variables!(fmi3SetUInt16, *const fmi3UInt16, "UInt16", setter);
-no_variables!(fmi3SetUInt32, *const fmi3UInt32, "UInt32", setter);
-no_variables!(fmi3SetUInt64, *const fmi3UInt64, "UInt64", setter);
-no_variables!(fmi3SetString, *const fmi3String, "String", setter);
-
-/// # Safety
-/// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
-#[no_mangle]
-pub unsafe extern "C" fn fmi3GetBinary(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    _valueSizes: *mut usize,
-    _values: *mut fmi3Binary,
-    nValues: usize,
-) -> fmi3Status {
-    const F: &str = "fmi3GetBinary";
-    guard(instance, F, |inst| {
-        let vrs = tri!(unsafe {
-            slice(
-                inst,
-                F,
-                "valueReferences",
-                valueReferences,
-                nValueReferences,
-            )
-        });
-        inst.no_variables_of(&func3::getter(F), "Binary", vrs, nValues)
-    })
-}
-
-/// # Safety
-/// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
-#[no_mangle]
-pub unsafe extern "C" fn fmi3SetBinary(
-    instance: fmi3Instance,
-    valueReferences: *const fmi3ValueReference,
-    nValueReferences: usize,
-    _valueSizes: *const usize,
-    _values: *const fmi3Binary,
-    nValues: usize,
-) -> fmi3Status {
-    const F: &str = "fmi3SetBinary";
-    guard(instance, F, |inst| {
-        let vrs = tri!(unsafe {
-            slice(
-                inst,
-                F,
-                "valueReferences",
-                valueReferences,
-                nValueReferences,
-            )
-        });
-        inst.no_variables_of(&func3::setter(F), "Binary", vrs, nValues)
-    })
-}
+no_variables!(fmi3GetFloat32, "Float32", getter, values: *mut fmi3Float32);
+no_variables!(fmi3GetInt8, "Int8", getter, values: *mut fmi3Int8);
+no_variables!(fmi3GetUInt8, "UInt8", getter, values: *mut fmi3UInt8);
+no_variables!(fmi3GetInt16, "Int16", getter, values: *mut fmi3Int16);
+no_variables!(fmi3GetUInt16, "UInt16", getter, values: *mut fmi3UInt16);
+no_variables!(fmi3GetUInt32, "UInt32", getter, values: *mut fmi3UInt32);
+no_variables!(fmi3GetUInt64, "UInt64", getter, values: *mut fmi3UInt64);
+no_variables!(fmi3GetString, "String", getter, values: *mut fmi3String);
+no_variables!(fmi3GetBinary, "Binary", getter, valueSizes: *mut usize, values: *mut fmi3Binary);
+no_variables!(fmi3SetFloat32, "Float32", setter, values: *const fmi3Float32);
+no_variables!(fmi3SetInt8, "Int8", setter, values: *const fmi3Int8);
+no_variables!(fmi3SetUInt8, "UInt8", setter, values: *const fmi3UInt8);
+no_variables!(fmi3SetInt16, "Int16", setter, values: *const fmi3Int16);
+no_variables!(fmi3SetUInt16, "UInt16", setter, values: *const fmi3UInt16);
+no_variables!(fmi3SetUInt32, "UInt32", setter, values: *const fmi3UInt32);
+no_variables!(fmi3SetUInt64, "UInt64", setter, values: *const fmi3UInt64);
+no_variables!(fmi3SetString, "String", setter, values: *const fmi3String);
+no_variables!(fmi3SetBinary, "Binary", setter, valueSizes: *const usize, values: *const fmi3Binary);
 
 // ----- clocks (none) -------------------------------------------------------------------------
 
@@ -642,7 +453,7 @@ macro_rules! no_clocks {
             $(let _ = $arg;)*
             guard(instance, F, |inst| {
                 let vrs =
-                    tri!(unsafe { slice(inst, F, "valueReferences", valueReferences, nValueReferences) });
+                    tri!(unsafe { value_references(inst, F, valueReferences, nValueReferences) });
                 inst.no_clocks(&func3::clock(F), vrs)
             })
         }
@@ -703,27 +514,6 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 }
 
 // ----- FMU state -----------------------------------------------------------------------------
-
-/// The FMU state behind the handle `s`, if it is a live one.
-fn fmu_state<'a>(s: fmi3FMUState) -> Option<&'a mut FmuState> {
-    let p = STATES.get(s as usize)?;
-    // SAFETY: the registry owns the boxed state until fmi3FreeFMUState removes it; the importer
-    // does not use one state in two calls at once.
-    Some(unsafe { &mut *p })
-}
-
-/// Registers a new FMU state; its handle, or an error when the registry is full.
-fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi3FMUState, Status> {
-    match STATES.insert(st) {
-        Some(h) => Ok(h as fmi3FMUState),
-        None => {
-            inst.log_error(&format!(
-                "{fname}: too many live FMU states ({CAPACITY}); free some with fmi3FreeFMUState"
-            ));
-            Err(Status::Error)
-        }
-    }
-}
 
 /// # Safety
 /// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
@@ -1131,15 +921,7 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
 ) -> fmi3Status {
     const F: &str = "fmi3GetOutputDerivatives";
     guard(instance, F, |inst| {
-        let vrs = tri!(unsafe {
-            slice(
-                inst,
-                F,
-                "valueReferences",
-                valueReferences,
-                nValueReferences,
-            )
-        });
+        let vrs = tri!(unsafe { value_references(inst, F, valueReferences, nValueReferences) });
         let ord = tri!(unsafe { slice(inst, F, "orders", orders, nValueReferences) });
         let out = tri!(unsafe { slice_mut(inst, F, "values", values, nValues) });
         inst.get_output_derivatives3(vrs, ord, out)

@@ -1,5 +1,5 @@
-//! Opaque handles for `fmi2Component` and `fmi2FMUstate` (FMI 2.0 lets them be any non-NULL
-//! value): a slot index plus a generation counter into a registry, never an address. A freed
+//! Opaque handles for instances and FMU states of both interfaces (FMI 2.0 and 3.0 let them be
+//! any non-NULL value): a slot index plus a generation counter into a registry, never an address. A freed
 //! object's slot gets a new generation, so a stale handle is refused even when the slot, or the
 //! memory, is reused by the next object; a handle of the other kind is refused by its kind bits.
 //!
@@ -25,17 +25,13 @@ const SEGMENTS: usize = 1 << (INDEX_BITS - SEG_BITS);
 /// Most objects one registry holds at a time.
 pub const CAPACITY: usize = INDEX_MASK;
 
-/// The kind bits of each registry, so that a state handle is never taken for a component.
-pub const COMPONENT_KIND: usize = 0x5;
-pub const STATE_KIND: usize = 0xA;
-
 struct Slot<T> {
     generation: AtomicUsize,
     item: AtomicPtr<T>,
 }
 
 /// Objects behind handles. A lookup is three loads and no lock (it runs on every call, so it
-/// must cost nothing next to a doStep); inserting and removing take the lock. FMI 2.0 forbids
+/// must cost nothing next to a doStep); inserting and removing take the lock. FMI forbids
 /// concurrent calls on one instance, so an object is never removed while it is being used.
 pub struct Registry<T> {
     kind: usize,
@@ -173,7 +169,7 @@ mod tests {
 
     #[test]
     fn stale_handles_are_refused_after_reuse() {
-        let r: Registry<u32> = Registry::new(STATE_KIND);
+        let r: Registry<u32> = Registry::new(0xA);
         let a = r.insert(Box::new(1)).unwrap();
         assert_ne!(a, 0);
         assert!(r.get(a).is_some());
@@ -184,7 +180,7 @@ mod tests {
         assert!(r.get(a).is_none());
         assert!(r.remove(a).is_none());
         assert_eq!(r.get(b).map(|p| unsafe { *p }), Some(2));
-        let other: Registry<u32> = Registry::new(COMPONENT_KIND);
+        let other: Registry<u32> = Registry::new(0x5);
         let c = other.insert(Box::new(3)).unwrap();
         assert!(r.get(c).is_none() && other.get(b).is_none());
         for h in [0, 1, usize::MAX, b ^ (1 << GEN_SHIFT), b + 1] {

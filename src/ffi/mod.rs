@@ -1,0 +1,175 @@
+//! What the C interfaces of FMI 2.0 ([`crate::fmi2`]) and FMI 3.0 ([`crate::fmi3`]) do alike:
+//! handle registries, the error barrier, and C arguments checked and converted into slices and
+//! strings. Like them, the only other place with `unsafe` code.
+
+pub mod handles;
+
+use std::ffi::{c_void, CStr, CString};
+use std::os::raw::c_char;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use self::handles::{Registry, CAPACITY};
+use crate::instance::fmu_state::FmuState;
+use crate::instance::{Instance, Status};
+
+/// The object behind an instance handle.
+pub struct Component {
+    pub instance: Instance,
+}
+
+// SAFETY: FMI lets the importer call an instance from any thread, one call at a time; the only
+// non-Send parts are the importer's logger and environment pointers, which it gave for exactly
+// that use.
+unsafe impl Send for Component {}
+
+/// A C string without interior NULs.
+pub fn c_string(s: &str) -> CString {
+    CString::new(s.replace('\0', " ")).unwrap_or_default()
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        format!("panic: {s}")
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        format!("panic: {s}")
+    } else {
+        "panic".to_string()
+    }
+}
+
+/// The component behind the handle `c`, if it is a live one of `registry` (never for NULL, a
+/// freed instance, an FMU state or any other value).
+fn component<'a>(registry: &Registry<Component>, c: *mut c_void) -> Option<&'a mut Component> {
+    let p = registry.get(c as usize)?;
+    // SAFETY: the registry owns the boxed component until the FreeInstance function removes it,
+    // and the importer makes one call at a time on an instance, so nothing else aliases it.
+    Some(unsafe { &mut *p })
+}
+
+/// The error barrier of every function that takes an instance: an unknown handle is an error,
+/// a panic puts the instance into its error state.
+pub fn guard(
+    registry: &Registry<Component>,
+    c: *mut c_void,
+    name: &'static str,
+    f: impl FnOnce(&mut Instance) -> Status,
+) -> Status {
+    let Some(comp) = component(registry, c) else {
+        return Status::Error;
+    };
+    match catch_unwind(AssertUnwindSafe(|| f(&mut comp.instance))) {
+        Ok(s) => s,
+        Err(p) => {
+            let text = panic_text(p.as_ref());
+            let _ = catch_unwind(AssertUnwindSafe(|| comp.instance.poison(name, &text)));
+            Status::Error
+        }
+    }
+}
+
+/// A slice from a C array; NULL is allowed only for `n == 0`.
+///
+/// # Safety
+/// A non-NULL `p` points to `n` initialized values that stay valid and unaliased for `'a`.
+pub unsafe fn slice<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *const T,
+    n: usize,
+) -> Result<&'a [T], Status> {
+    if n == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
+        return Err(Status::Error);
+    }
+    // SAFETY: the caller guarantees `n` valid elements (the FMI calling convention).
+    Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+/// # Safety
+/// As [`slice`], for writing.
+pub unsafe fn slice_mut<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *mut T,
+    n: usize,
+) -> Result<&'a mut [T], Status> {
+    if n == 0 {
+        return Ok(&mut []);
+    }
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
+        return Err(Status::Error);
+    }
+    // SAFETY: as in `slice`, for writing.
+    Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
+}
+
+/// # Safety
+/// A non-NULL `p` points to writable memory of its type, valid for `'a`.
+pub unsafe fn out_ptr<'a, T>(
+    inst: &Instance,
+    fname: &str,
+    what: &str,
+    p: *mut T,
+) -> Result<&'a mut T, Status> {
+    if p.is_null() {
+        inst.log_error(&format!("{fname}: {what} is NULL"));
+        return Err(Status::Error);
+    }
+    // SAFETY: a non-NULL output argument points to writable memory of its type.
+    Ok(unsafe { &mut *p })
+}
+
+/// The value of an `Ok`, or return the status of an `Err`.
+macro_rules! tri {
+    ($e:expr) => {
+        match $e {
+            Ok(v) => v,
+            Err(s) => return s,
+        }
+    };
+}
+pub(crate) use tri;
+
+/// # Safety
+/// A non-NULL `p` is a NUL-terminated string valid for `'a`.
+pub unsafe fn str_arg<'a>(p: *const c_char) -> Option<&'a str> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: a non-NULL string argument is NUL-terminated.
+    unsafe { CStr::from_ptr(p) }.to_str().ok()
+}
+
+/// The FMU state behind the handle `s`, if it is a live one of `registry`.
+pub fn fmu_state<'a>(registry: &Registry<FmuState>, s: *mut c_void) -> Option<&'a mut FmuState> {
+    let p = registry.get(s as usize)?;
+    // SAFETY: the registry owns the boxed state until the FreeFMUState function removes it; the
+    // importer does not use one state in two calls at once.
+    Some(unsafe { &mut *p })
+}
+
+/// Registers a new FMU state; its handle, or an error naming `free` (the interface's function
+/// that frees states) when the registry is full.
+pub fn new_state(
+    registry: &Registry<FmuState>,
+    inst: &Instance,
+    fname: &str,
+    free: &str,
+    st: Box<FmuState>,
+) -> Result<*mut c_void, Status> {
+    match registry.insert(st) {
+        Some(h) => Ok(h as *mut c_void),
+        None => {
+            inst.log_error(&format!(
+                "{fname}: too many live FMU states ({CAPACITY}); free some with {free}"
+            ));
+            Err(Status::Error)
+        }
+    }
+}
