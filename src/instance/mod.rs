@@ -167,6 +167,7 @@ pub enum AnyCore {
     Beta(Core<6>),
 }
 
+/// `$body` with `$c` the core of either system.
 macro_rules! dispatch {
     ($core:expr, $c:ident => $body:expr) => {
         match $core {
@@ -175,6 +176,7 @@ macro_rules! dispatch {
         }
     };
 }
+use dispatch;
 
 impl AnyCore {
     pub fn new(system: System, fmu_type: FmuType) -> Self {
@@ -359,6 +361,30 @@ impl Instance {
         }
     }
 
+    /// A transition to `to` (both versions; `f` names the function).
+    fn enter(&mut self, f: &Func, to: FmiState) -> Status {
+        self.run(f, |c| {
+            c.set_state(to);
+            Ok(None)
+        })
+    }
+
+    fn exit_initialization(&mut self, f: &Func) -> Status {
+        let s = self.run(f, |c| dispatch!(c, c => c.exit_initialization()));
+        if s <= Status::Warning {
+            self.log_event("initialized");
+        }
+        s
+    }
+
+    /// As freshly instantiated (default parameters, time 0), same system and type.
+    fn reset_as(&mut self, f: &Func) -> Status {
+        self.run(f, |c| {
+            *c = AnyCore::new(c.system(), c.fmu_type());
+            Ok(None)
+        })
+    }
+
     /// Marks the instance as failed after a panic inside a call.
     pub fn poison(&mut self, function: &str, what: &str) {
         self.core.set_state(FmiState::Error);
@@ -405,36 +431,23 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Status {
-        self.run(&func::ENTER_INITIALIZATION_MODE, |c| {
-            c.set_state(FmiState::InitializationMode);
-            Ok(None)
-        })
+        self.enter(
+            &func::ENTER_INITIALIZATION_MODE,
+            FmiState::InitializationMode,
+        )
     }
 
     pub fn exit_initialization_mode(&mut self) -> Status {
-        let s = self.run(
-            &func::EXIT_INITIALIZATION_MODE,
-            |c| dispatch!(c, c => c.exit_initialization()),
-        );
-        if s <= Status::Warning {
-            self.log_event("initialized");
-        }
-        s
+        self.exit_initialization(&func::EXIT_INITIALIZATION_MODE)
     }
 
     pub fn terminate(&mut self) -> Status {
-        self.run(&func::TERMINATE, |c| {
-            c.set_state(FmiState::Terminated);
-            Ok(None)
-        })
+        self.enter(&func::TERMINATE, FmiState::Terminated)
     }
 
     /// fmi2Reset: as freshly instantiated (default parameters, time 0), same system and type.
     pub fn reset(&mut self) -> Status {
-        self.run(&func::RESET, |c| {
-            *c = AnyCore::new(c.system(), c.fmu_type());
-            Ok(None)
-        })
+        self.reset_as(&func::RESET)
     }
 
     // ----- values --------------------------------------------------------------------------
@@ -506,14 +519,75 @@ impl Instance {
         })
     }
 
-    // ----- FMU state -----------------------------------------------------------------------
+    // ----- FMU state ----------------------------------------------------------------------
+    // The FMI 2.0 functions; FMI 3.0's (`v3`) are the same with their own `Func`.
 
     pub fn get_fmu_state(
         &mut self,
         into: Option<&mut fmu_state::FmuState>,
     ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
-        self.log_call(&func::GET_FMU_STATE);
-        self.check(&func::GET_FMU_STATE)?;
+        self.copy_fmu_state(&func::GET_FMU_STATE, into)
+    }
+
+    /// Restores `state`; `None` is a NULL or unknown handle.
+    pub fn set_fmu_state(&mut self, state: Option<&fmu_state::FmuState>) -> Status {
+        self.restore_fmu_state(&func::SET_FMU_STATE, "FMUstate", state)
+    }
+
+    /// Whether the importer may free a state now (the handle itself is the FFI layer's).
+    pub fn free_fmu_state(&self) -> Status {
+        self.allowed(&func::FREE_FMU_STATE)
+    }
+
+    pub fn serialized_fmu_state_size(
+        &self,
+        state: Option<&fmu_state::FmuState>,
+    ) -> Result<usize, Status> {
+        self.serialized(&func::SERIALIZED_FMU_STATE_SIZE, state)
+            .map(|b| b.len())
+    }
+
+    /// Writes the serialized `state` into `out`, which must be large enough.
+    pub fn serialize_fmu_state(
+        &self,
+        state: Option<&fmu_state::FmuState>,
+        out: &mut [u8],
+    ) -> Status {
+        self.write_serialized(
+            &func::SERIALIZE_FMU_STATE,
+            &func::SERIALIZED_FMU_STATE_SIZE,
+            state,
+            out,
+        )
+    }
+
+    /// Reads a serialized state into `into` (the importer's existing state object) or, with
+    /// `None`, into a new one that is returned.
+    pub fn deserialize_fmu_state(
+        &mut self,
+        bytes: &[u8],
+        into: Option<&mut fmu_state::FmuState>,
+    ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
+        self.read_serialized(&func::DESERIALIZE_FMU_STATE, bytes, into)
+    }
+
+    /// Log and check of a call that does nothing else.
+    fn allowed(&self, f: &Func) -> Status {
+        self.log_call(f);
+        match self.check(f) {
+            Ok(()) => Status::Ok,
+            Err(s) => s,
+        }
+    }
+
+    /// The current state into `into` or, with `None`, into a new one that is returned.
+    fn copy_fmu_state(
+        &mut self,
+        f: &Func,
+        into: Option<&mut fmu_state::FmuState>,
+    ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
+        self.log_call(f);
+        self.check(f)?;
         match into {
             Some(s) => {
                 s.core = self.core.clone();
@@ -523,29 +597,25 @@ impl Instance {
         }
     }
 
-    /// Restores `state`; `None` is a NULL or unknown handle.
-    pub fn set_fmu_state(&mut self, state: Option<&fmu_state::FmuState>) -> Status {
+    /// Restores `state`; `None` is a NULL or unknown handle, named `arg` in the message.
+    fn restore_fmu_state(
+        &mut self,
+        f: &Func,
+        arg: &str,
+        state: Option<&fmu_state::FmuState>,
+    ) -> Status {
         let Some(state) = state else {
             self.log_error(&format!(
-                "{}: FMUstate is NULL or not a state of this FMU",
-                func::SET_FMU_STATE.name
+                "{}: {arg} is NULL or not a state of this FMU",
+                f.name
             ));
             return Status::Error;
         };
-        self.run(&func::SET_FMU_STATE, |c| {
+        self.run(f, |c| {
             state.check_fits(c)?;
             *c = state.core.clone();
             Ok(None)
         })
-    }
-
-    /// Whether the importer may free a state now (the handle itself is the FFI layer's).
-    pub fn free_fmu_state(&self) -> Status {
-        self.log_call(&func::FREE_FMU_STATE);
-        match self.check(&func::FREE_FMU_STATE) {
-            Ok(()) => Status::Ok,
-            Err(s) => s,
-        }
     }
 
     /// The state's serialized form, after the checks of `f`; `None` is a NULL or unknown handle.
@@ -564,31 +634,26 @@ impl Instance {
         }
     }
 
-    pub fn serialized_fmu_state_size(
+    /// The serialized `state` into `out`; too small a buffer is an error that points to
+    /// `size` (the function that tells the size).
+    fn write_serialized(
         &self,
-        state: Option<&fmu_state::FmuState>,
-    ) -> Result<usize, Status> {
-        self.serialized(&func::SERIALIZED_FMU_STATE_SIZE, state)
-            .map(|b| b.len())
-    }
-
-    /// Writes the serialized `state` into `out`, which must be large enough.
-    pub fn serialize_fmu_state(
-        &self,
+        f: &Func,
+        size: &Func,
         state: Option<&fmu_state::FmuState>,
         out: &mut [u8],
     ) -> Status {
-        let bytes = match self.serialized(&func::SERIALIZE_FMU_STATE, state) {
+        let bytes = match self.serialized(f, state) {
             Ok(b) => b,
             Err(s) => return s,
         };
         let Some(dest) = out.get_mut(..bytes.len()) else {
             self.log_error(&format!(
                 "{}: buffer of {} bytes is too small, {} needed (see {})",
-                func::SERIALIZE_FMU_STATE.name,
+                f.name,
                 out.len(),
                 bytes.len(),
-                func::SERIALIZED_FMU_STATE_SIZE.name
+                size.name
             ));
             return Status::Error;
         };
@@ -596,14 +661,14 @@ impl Instance {
         Status::Ok
     }
 
-    /// Reads a serialized state into `into` (the importer's existing state object) or, with
-    /// `None`, into a new one that is returned.
-    pub fn deserialize_fmu_state(
+    /// Reads a serialized state (one format for both versions) into `into` or, with `None`,
+    /// into a new one that is returned.
+    fn read_serialized(
         &mut self,
+        f: &Func,
         bytes: &[u8],
         into: Option<&mut fmu_state::FmuState>,
     ) -> Result<Option<Box<fmu_state::FmuState>>, Status> {
-        let f = &func::DESERIALIZE_FMU_STATE;
         self.log_call(f);
         self.check(f)?;
         let core =
@@ -689,10 +754,7 @@ impl Instance {
     // ----- Model Exchange ------------------------------------------------------------------
 
     pub fn enter_event_mode(&mut self) -> Status {
-        self.run(&func::ENTER_EVENT_MODE, |c| {
-            c.set_state(FmiState::EventMode);
-            Ok(None)
-        })
+        self.enter(&func::ENTER_EVENT_MODE, FmiState::EventMode)
     }
 
     pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status {
@@ -703,10 +765,10 @@ impl Instance {
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Status {
-        self.run(&func::ENTER_CONTINUOUS_TIME_MODE, |c| {
-            c.set_state(FmiState::ContinuousTimeMode);
-            Ok(None)
-        })
+        self.enter(
+            &func::ENTER_CONTINUOUS_TIME_MODE,
+            FmiState::ContinuousTimeMode,
+        )
     }
 
     /// No events: never asks for event mode or termination.

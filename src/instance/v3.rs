@@ -8,7 +8,7 @@
 //! discards). Co-Simulation has no Event Mode (`hasEventMode = false`). As in FMI 2.0, a
 //! rejected call leaves the instance as it was, so the importer may continue with it.
 
-use super::fmu_state::{self, FmuState};
+use super::fmu_state::FmuState;
 use super::model_description::VR_TIME;
 use super::variables::{self, Kind, Variable};
 use super::*;
@@ -96,15 +96,6 @@ pub mod func3 {
     pub const DO_STEP: Func = cs("fmi3DoStep", STEP);
     /// Scheduled Execution only, which this FMU does not provide.
     pub const ACTIVATE_MODEL_PARTITION: Func = none("fmi3ActivateModelPartition", 0);
-}
-
-macro_rules! dispatch3 {
-    ($core:expr, $c:ident => $body:expr) => {
-        match $core {
-            AnyCore::Alpha($c) => $body,
-            AnyCore::Beta($c) => $body,
-        }
-    };
 }
 
 /// FMI 3.0's name of a variable's type.
@@ -223,21 +214,14 @@ impl Instance {
         stop: Option<f64>,
     ) -> Status {
         self.run(&func3::ENTER_INITIALIZATION_MODE, |c| {
-            dispatch3!(c, c => c.setup_experiment(tolerance, start, stop))?;
+            dispatch!(c, c => c.setup_experiment(tolerance, start, stop))?;
             c.set_state(FmiState::InitializationMode);
             Ok(None)
         })
     }
 
     pub fn exit_initialization_mode3(&mut self) -> Status {
-        let s = self.run(
-            &func3::EXIT_INITIALIZATION_MODE,
-            |c| dispatch3!(c, c => c.exit_initialization()),
-        );
-        if s <= Status::Warning {
-            self.log_event("initialized");
-        }
-        s
+        self.exit_initialization(&func3::EXIT_INITIALIZATION_MODE)
     }
 
     pub fn enter_event_mode3(&mut self) -> Status {
@@ -249,25 +233,16 @@ impl Instance {
             );
             return Status::Error;
         }
-        self.run(&func3::ENTER_EVENT_MODE, |c| {
-            c.set_state(FmiState::EventMode);
-            Ok(None)
-        })
+        self.enter(&func3::ENTER_EVENT_MODE, FmiState::EventMode)
     }
 
     pub fn terminate3(&mut self) -> Status {
-        self.run(&func3::TERMINATE, |c| {
-            c.set_state(FmiState::Terminated);
-            Ok(None)
-        })
+        self.enter(&func3::TERMINATE, FmiState::Terminated)
     }
 
     /// fmi3Reset: as freshly instantiated (default parameters, time 0), same system and type.
     pub fn reset3(&mut self) -> Status {
-        self.run(&func3::RESET, |c| {
-            *c = AnyCore::new(c.system(), c.fmu_type());
-            Ok(None)
-        })
+        self.reset_as(&func3::RESET)
     }
 
     // ----- values --------------------------------------------------------------------------
@@ -315,7 +290,7 @@ impl Instance {
         let sys = self.system();
         self.run(&func3::GET_FLOAT64, |c| {
             Self::check_count(vrs.len(), out.len())?;
-            let Err(e) = dispatch3!(&mut *c, c => c.get_real(vrs, out)) else {
+            let Err(e) = dispatch!(&mut *c, c => c.get_real(vrs, out)) else {
                 return Ok(None);
             };
             Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Real, "Float64")?;
@@ -324,9 +299,9 @@ impl Instance {
             }
             for (k, &vr) in vrs.iter().enumerate() {
                 if vr == VR_TIME {
-                    out[k] = dispatch3!(&*c, c => c.time);
+                    out[k] = dispatch!(&*c, c => c.time);
                 } else {
-                    dispatch3!(&mut *c, c => c.get_real(&vrs[k..=k], &mut out[k..=k]))?;
+                    dispatch!(&mut *c, c => c.get_real(&vrs[k..=k], &mut out[k..=k]))?;
                 }
             }
             Ok(None)
@@ -341,14 +316,14 @@ impl Instance {
         // recognized only in states where fmi3SetFloat64 is allowed, the same as fmi2SetReal's).
         if vrs.len() == values.len()
             && !self.enabled(LogCategory::Calls)
-            && dispatch3!(&self.core, c => c.inputs_unchanged(vrs, values))
+            && dispatch!(&self.core, c => c.inputs_unchanged(vrs, values))
         {
             return Status::Ok;
         }
         let sys = self.system();
         self.run(&func3::SET_FLOAT64, |c| {
             Self::check_count(vrs.len(), values.len())?;
-            let e = match dispatch3!(c, c => c.set_real(vrs, values)) {
+            let e = match dispatch!(c, c => c.set_real(vrs, values)) {
                 Ok(w) => return Ok(w),
                 Err(e) => e,
             };
@@ -369,7 +344,7 @@ impl Instance {
         let sys = self.system();
         self.run(&func3::GET_INT32, |c| {
             Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Integer, "Int32")?;
-            dispatch3!(c, c => c.get_integer(vrs, out)).map(|_| None)
+            dispatch!(c, c => c.get_integer(vrs, out)).map(|_| None)
         })
     }
 
@@ -377,7 +352,7 @@ impl Instance {
         let sys = self.system();
         self.run(&func3::SET_INT32, |c| {
             Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Integer, "Int32")?;
-            dispatch3!(c, c => c.set_integer(vrs, values)).map(|_| None)
+            dispatch!(c, c => c.set_integer(vrs, values)).map(|_| None)
         })
     }
 
@@ -388,7 +363,7 @@ impl Instance {
             let is_enum = |k| matches!(k, Kind::Enumeration(_));
             Self::check_kinds(sys, vrs, out.len(), is_enum, "Enumeration (Int64)")?;
             let mut v = vec![0i32; vrs.len()];
-            dispatch3!(c, c => c.get_integer(vrs, &mut v))?;
+            dispatch!(c, c => c.get_integer(vrs, &mut v))?;
             for (o, x) in out.iter_mut().zip(v) {
                 *o = i64::from(x);
             }
@@ -416,7 +391,7 @@ impl Instance {
                     }
                 }
             }
-            dispatch3!(c, c => c.set_integer(vrs, &narrow)).map(|_| None)
+            dispatch!(c, c => c.set_integer(vrs, &narrow)).map(|_| None)
         })
     }
 
@@ -425,7 +400,7 @@ impl Instance {
         self.run(&func3::GET_BOOLEAN, |c| {
             Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Boolean, "Boolean")?;
             let mut v = vec![0i32; vrs.len()];
-            dispatch3!(c, c => c.get_boolean(vrs, &mut v))?;
+            dispatch!(c, c => c.get_boolean(vrs, &mut v))?;
             for (o, x) in out.iter_mut().zip(v) {
                 *o = u8::from(x != 0);
             }
@@ -438,7 +413,7 @@ impl Instance {
         self.run(&func3::SET_BOOLEAN, |c| {
             Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Boolean, "Boolean")?;
             let wide: Vec<i32> = values.iter().map(|&b| i32::from(b != 0)).collect();
-            dispatch3!(c, c => c.set_boolean(vrs, &wide)).map(|_| None)
+            dispatch!(c, c => c.set_boolean(vrs, &wide)).map(|_| None)
         })
     }
 
@@ -485,46 +460,22 @@ impl Instance {
         self.run(f, |_| Err(why.to_string()))
     }
 
-    // ----- FMU state -----------------------------------------------------------------------
+    // ----- FMU state ----------------------------------------------------------------------
 
     pub fn get_fmu_state3(
         &mut self,
         into: Option<&mut FmuState>,
     ) -> Result<Option<Box<FmuState>>, Status> {
-        self.log_call(&func3::GET_FMU_STATE);
-        self.check(&func3::GET_FMU_STATE)?;
-        match into {
-            Some(s) => {
-                s.core = self.core.clone();
-                Ok(None)
-            }
-            None => Ok(Some(Box::new(FmuState::new(self.core.clone())))),
-        }
+        self.copy_fmu_state(&func3::GET_FMU_STATE, into)
     }
 
     /// Restores `state`; `None` is a NULL or unknown handle.
     pub fn set_fmu_state3(&mut self, state: Option<&FmuState>) -> Status {
-        let f = &func3::SET_FMU_STATE;
-        let Some(state) = state else {
-            self.log_error(&format!(
-                "{}: FMUState is NULL or not a state of this FMU",
-                f.name
-            ));
-            return Status::Error;
-        };
-        self.run(f, |c| {
-            state.check_fits(c)?;
-            *c = state.core.clone();
-            Ok(None)
-        })
+        self.restore_fmu_state(&func3::SET_FMU_STATE, "FMUState", state)
     }
 
     pub fn free_fmu_state3(&self) -> Status {
-        self.log_call(&func3::FREE_FMU_STATE);
-        match self.check(&func3::FREE_FMU_STATE) {
-            Ok(()) => Status::Ok,
-            Err(s) => s,
-        }
+        self.allowed(&func3::FREE_FMU_STATE)
     }
 
     pub fn serialized_fmu_state_size3(&self, state: Option<&FmuState>) -> Result<usize, Status> {
@@ -534,47 +485,22 @@ impl Instance {
 
     /// Writes the serialized `state` into `out`, which must be large enough.
     pub fn serialize_fmu_state3(&self, state: Option<&FmuState>, out: &mut [u8]) -> Status {
-        let f = &func3::SERIALIZE_FMU_STATE;
-        let bytes = match self.serialized(f, state) {
-            Ok(b) => b,
-            Err(s) => return s,
-        };
-        let Some(dest) = out.get_mut(..bytes.len()) else {
-            self.log_error(&format!(
-                "{}: buffer of {} bytes is too small, {} needed (see {})",
-                f.name,
-                out.len(),
-                bytes.len(),
-                func3::SERIALIZED_FMU_STATE_SIZE.name
-            ));
-            return Status::Error;
-        };
-        dest.copy_from_slice(&bytes);
-        Status::Ok
+        self.write_serialized(
+            &func3::SERIALIZE_FMU_STATE,
+            &func3::SERIALIZED_FMU_STATE_SIZE,
+            state,
+            out,
+        )
     }
 
-    /// Reads a serialized state (the format of [`fmu_state`], shared with FMI 2.0) into `into`
-    /// or, with `None`, into a new one that is returned.
+    /// Reads a serialized state (the format of FMI 2.0) into `into` or, with `None`, into a
+    /// new one that is returned.
     pub fn deserialize_fmu_state3(
         &mut self,
         bytes: &[u8],
         into: Option<&mut FmuState>,
     ) -> Result<Option<Box<FmuState>>, Status> {
-        let f = &func3::DESERIALIZE_FMU_STATE;
-        self.log_call(f);
-        self.check(f)?;
-        let core =
-            fmu_state::deserialize(bytes, self.system(), self.core.fmu_type()).map_err(|why| {
-                self.log_error(&format!("{}: {why}", f.name));
-                Status::Error
-            })?;
-        match into {
-            Some(s) => {
-                s.core = core;
-                Ok(None)
-            }
-            None => Ok(Some(Box::new(FmuState::new(core)))),
-        }
+        self.read_serialized(&func3::DESERIALIZE_FMU_STATE, bytes, into)
     }
 
     // ----- partial derivatives -------------------------------------------------------------
@@ -609,7 +535,7 @@ impl Instance {
         self.run(&func3::GET_DIRECTIONAL_DERIVATIVE, |c| {
             let (nu, nk) = (unknowns.len(), knowns.len());
             Self::check_seed_lengths(nu, nk, seed.len(), sensitivity.len(), nk, nu)?;
-            dispatch3!(c, c => c.directional_derivative(unknowns, knowns, seed, sensitivity))
+            dispatch!(c, c => c.directional_derivative(unknowns, knowns, seed, sensitivity))
                 .map(|_| None)
         })
     }
@@ -634,7 +560,7 @@ impl Instance {
             for j in 0..nk {
                 unit.iter_mut().for_each(|u| *u = 0.0);
                 unit[j] = 1.0;
-                dispatch3!(&*c, c => c.directional_derivative(unknowns, knowns, &unit, &mut column))?;
+                dispatch!(&*c, c => c.directional_derivative(unknowns, knowns, &unit, &mut column))?;
                 sensitivity[j] = seed.iter().zip(&column).map(|(s, d)| s * d).sum();
             }
             if let Some(d) = sensitivity.iter().find(|d| !d.is_finite()) {
@@ -662,10 +588,10 @@ impl Instance {
     }
 
     pub fn enter_continuous_time_mode3(&mut self) -> Status {
-        self.run(&func3::ENTER_CONTINUOUS_TIME_MODE, |c| {
-            c.set_state(FmiState::ContinuousTimeMode);
-            Ok(None)
-        })
+        self.enter(
+            &func3::ENTER_CONTINUOUS_TIME_MODE,
+            FmiState::ContinuousTimeMode,
+        )
     }
 
     /// No events: never asks for Event Mode or termination.
@@ -675,31 +601,31 @@ impl Instance {
 
     pub fn set_time3(&mut self, t: f64) -> Status {
         self.run(&func3::SET_TIME, |c| {
-            dispatch3!(c, c => c.set_time(t)).map(|_| None)
+            dispatch!(c, c => c.set_time(t)).map(|_| None)
         })
     }
 
     pub fn set_continuous_states3(&mut self, x: &[f64]) -> Status {
         self.run(&func3::SET_CONTINUOUS_STATES, |c| {
-            dispatch3!(c, c => c.set_continuous_states(x)).map(|_| None)
+            dispatch!(c, c => c.set_continuous_states(x)).map(|_| None)
         })
     }
 
     pub fn get_continuous_states3(&mut self, out: &mut [f64]) -> Status {
         self.run(&func3::GET_CONTINUOUS_STATES, |c| {
-            dispatch3!(c, c => c.get_continuous_states(out)).map(|_| None)
+            dispatch!(c, c => c.get_continuous_states(out)).map(|_| None)
         })
     }
 
     pub fn get_continuous_state_derivatives3(&mut self, out: &mut [f64]) -> Status {
         self.run(&func3::GET_CONTINUOUS_STATE_DERIVATIVES, |c| {
-            dispatch3!(c, c => c.get_derivatives(out)).map(|_| None)
+            dispatch!(c, c => c.get_derivatives(out)).map(|_| None)
         })
     }
 
     pub fn get_nominals3(&mut self, out: &mut [f64]) -> Status {
         self.run(&func3::GET_NOMINALS, |c| {
-            dispatch3!(c, c => c.get_nominals(out)).map(|_| None)
+            dispatch!(c, c => c.get_nominals(out)).map(|_| None)
         })
     }
 
@@ -736,9 +662,9 @@ impl Instance {
     /// every status, as `fmi3DoStep`'s `lastSuccessfulTime`.
     pub fn do_step3(&mut self, tc: f64, h: f64) -> (Status, f64) {
         let s = self.run(&func3::DO_STEP, |c| {
-            dispatch3!(c, c => c.do_step(tc, h)).map(|_| None)
+            dispatch!(c, c => c.do_step(tc, h)).map(|_| None)
         });
-        (s, dispatch3!(&self.core, c => c.last_successful_time))
+        (s, dispatch!(&self.core, c => c.last_successful_time))
     }
 
     pub fn get_output_derivatives3(
@@ -756,7 +682,7 @@ impl Instance {
                     vrs.len()
                 ));
             }
-            dispatch3!(c, c => c.get_output_derivatives(vrs, orders, out)).map(|_| None)
+            dispatch!(c, c => c.get_output_derivatives(vrs, orders, out)).map(|_| None)
         })
     }
 }
