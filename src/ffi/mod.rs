@@ -2,14 +2,14 @@
 //! handle registries, the error barrier, and C arguments checked and converted into slices and
 //! strings. Like them, the only other place with `unsafe` code.
 
+pub mod fmu_states;
 pub mod handles;
 
 use std::ffi::{c_void, CStr, CString};
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use self::handles::{Registry, CAPACITY};
-use crate::instance::fmu_state::FmuState;
+use self::handles::Registry;
 use crate::instance::{Instance, Status};
 
 /// The object behind an instance handle.
@@ -144,32 +144,4 @@ pub unsafe fn str_arg<'a>(p: *const c_char) -> Option<&'a str> {
     }
     // SAFETY: a non-NULL string argument is NUL-terminated.
     unsafe { CStr::from_ptr(p) }.to_str().ok()
-}
-
-/// The FMU state behind the handle `s`, if it is a live one of `registry`.
-pub fn fmu_state<'a>(registry: &Registry<FmuState>, s: *mut c_void) -> Option<&'a mut FmuState> {
-    let p = registry.get(s as usize)?;
-    // SAFETY: the registry owns the boxed state until the FreeFMUState function removes it; the
-    // importer does not use one state in two calls at once.
-    Some(unsafe { &mut *p })
-}
-
-/// Registers a new FMU state; its handle, or an error naming `free` (the interface's function
-/// that frees states) when the registry is full.
-pub fn new_state(
-    registry: &Registry<FmuState>,
-    inst: &Instance,
-    fname: &str,
-    free: &str,
-    st: Box<FmuState>,
-) -> Result<*mut c_void, Status> {
-    match registry.insert(st) {
-        Some(h) => Ok(h as *mut c_void),
-        None => {
-            inst.log_error(&format!(
-                "{fname}: too many live FMU states ({CAPACITY}); free some with {free}"
-            ));
-            Err(Status::Error)
-        }
-    }
 }

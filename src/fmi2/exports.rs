@@ -17,9 +17,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use super::types::*;
+use crate::ffi::fmu_states::{FmuStates, Names};
 use crate::ffi::handles::{Registry, CAPACITY};
 use crate::ffi::{self, c_string, out_ptr, slice, slice_mut, str_arg, tri, Component};
-use crate::instance::fmu_state::FmuState;
 use crate::instance::{
     func, EventInfo, FmuType, Instance, LogSink, Status, StatusKind, StatusValue,
 };
@@ -31,7 +31,17 @@ const STATE_KIND: usize = 0xA;
 
 /// Every live instance and FMU state, behind opaque handles.
 static COMPONENTS: Registry<Component> = Registry::new(COMPONENT_KIND);
-static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
+static STATES: FmuStates = FmuStates::new(
+    STATE_KIND,
+    Names {
+        get: "fmi2GetFMUstate",
+        free: "fmi2FreeFMUstate",
+        size: "fmi2SerializedFMUstateSize",
+        serialize: "fmi2SerializeFMUstate",
+        deserialize: "fmi2DeSerializeFMUstate",
+        arg: "FMUstate",
+    },
+);
 
 /// The importer's logger with its environment and our instance name.
 struct CLogger {
@@ -68,14 +78,6 @@ fn guard(
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi2Status {
     ffi::guard(&COMPONENTS, c, name, f) as fmi2Status
-}
-
-fn fmu_state<'a>(s: fmi2FMUstate) -> Option<&'a mut FmuState> {
-    ffi::fmu_state(&STATES, s)
-}
-
-fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi2FMUstate, Status> {
-    ffi::new_state(&STATES, inst, fname, "fmi2FreeFMUstate", st)
 }
 
 // ----- inquiry -------------------------------------------------------------------------------
@@ -329,36 +331,15 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    guard(c, "fmi2GetFMUstate", |inst| {
-        let slot = tri!(unsafe { out_ptr(inst, "fmi2GetFMUstate", "FMUstate", FMUstate) });
-        let existing = if slot.is_null() {
-            None
-        } else {
-            match fmu_state(*slot) {
-                Some(s) => Some(s),
-                None => {
-                    inst.log_error(
-                        "fmi2GetFMUstate: *FMUstate is not NULL and not a state of this FMU",
-                    );
-                    return Status::Error;
-                }
-            }
-        };
-        match inst.get_fmu_state(existing) {
-            Ok(Some(new)) => {
-                *slot = tri!(new_state(inst, "fmi2GetFMUstate", new));
-                Status::Ok
-            }
-            Ok(None) => Status::Ok,
-            Err(s) => s,
-        }
+    guard(c, STATES.names.get, |inst| unsafe {
+        STATES.get(inst, FMUstate, |i, into| i.get_fmu_state(into))
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     guard(c, "fmi2SetFMUstate", |inst| {
-        inst.set_fmu_state(fmu_state(FMUstate).map(|s| &*s))
+        inst.set_fmu_state(STATES.state(FMUstate))
     })
 }
 
@@ -369,25 +350,8 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    guard(c, "fmi2FreeFMUstate", |inst| {
-        let s = inst.free_fmu_state();
-        if s != Status::Ok || FMUstate.is_null() {
-            return s;
-        }
-        // SAFETY: non-NULL pointer to the importer's fmi2FMUstate variable.
-        let slot = unsafe { &mut *FMUstate };
-        if slot.is_null() {
-            return Status::Ok;
-        }
-        if STATES.remove(*slot as usize).is_none() {
-            inst.log_error(
-                "fmi2FreeFMUstate: *FMUstate is not a live state of this FMU (already freed, or \
-                 never returned by fmi2GetFMUstate / fmi2DeSerializeFMUstate)",
-            );
-            return Status::Error;
-        }
-        *slot = ptr::null_mut();
-        Status::Ok
+    guard(c, STATES.names.free, |inst| unsafe {
+        STATES.free(inst, FMUstate, inst.free_fmu_state())
     })
 }
 
@@ -399,11 +363,8 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializedFMUstateSize";
-    guard(c, F, |inst| {
-        let out = tri!(unsafe { out_ptr(inst, F, "size", size) });
-        *out = tri!(inst.serialized_fmu_state_size(fmu_state(FMUstate).map(|s| &*s)));
-        Status::Ok
+    guard(c, STATES.names.size, |inst| unsafe {
+        STATES.size(inst, FMUstate, size, |i, s| i.serialized_fmu_state_size(s))
     })
 }
 
@@ -416,11 +377,11 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    const F: &str = "fmi2SerializeFMUstate";
-    guard(c, F, |inst| {
-        let buffer = serializedState as *mut u8;
-        let out = tri!(unsafe { slice_mut(inst, F, "serializedState", buffer, size) });
-        inst.serialize_fmu_state(fmu_state(FMUstate).map(|s| &*s), out)
+    let buffer = serializedState as *mut u8;
+    guard(c, STATES.names.serialize, |inst| unsafe {
+        STATES.serialize(inst, FMUstate, buffer, size, |i, s, out| {
+            i.serialize_fmu_state(s, out)
+        })
     })
 }
 
@@ -433,17 +394,11 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    const F: &str = "fmi2DeSerializeFMUstate";
-    guard(c, F, |inst| {
-        let buffer = serializedState as *const u8;
-        let bytes = tri!(unsafe { slice(inst, F, "serializedState", buffer, size) });
-        let slot = tri!(unsafe { out_ptr(inst, F, "FMUstate", FMUstate) });
-        match inst.deserialize_fmu_state(bytes, fmu_state(*slot)) {
-            Ok(Some(new)) => *slot = tri!(new_state(inst, F, new)),
-            Ok(None) => {}
-            Err(s) => return s,
-        }
-        Status::Ok
+    let buffer = serializedState as *const u8;
+    guard(c, STATES.names.deserialize, |inst| unsafe {
+        STATES.deserialize(inst, buffer, size, FMUstate, |i, bytes, into| {
+            i.deserialize_fmu_state(bytes, into)
+        })
     })
 }
 

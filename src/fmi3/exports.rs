@@ -16,9 +16,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::ptr;
 
 use super::types::*;
+use crate::ffi::fmu_states::{FmuStates, Names};
 use crate::ffi::handles::{Registry, CAPACITY};
 use crate::ffi::{self, c_string, out_ptr, slice, slice_mut, str_arg, tri, Component};
-use crate::instance::fmu_state::FmuState;
 use crate::instance::v3::{fmi3_text, func3, DiscreteStatesUpdate};
 use crate::instance::{FmuType, Instance, LogSink, Status};
 
@@ -29,7 +29,17 @@ const STATE_KIND: usize = 0xB;
 
 /// Every live instance and FMU state, behind opaque handles.
 static INSTANCES: Registry<Component> = Registry::new(INSTANCE_KIND);
-static STATES: Registry<FmuState> = Registry::new(STATE_KIND);
+static STATES: FmuStates = FmuStates::new(
+    STATE_KIND,
+    Names {
+        get: "fmi3GetFMUState",
+        free: "fmi3FreeFMUState",
+        size: "fmi3SerializedFMUStateSize",
+        serialize: "fmi3SerializeFMUState",
+        deserialize: "fmi3DeserializeFMUState",
+        arg: "FMUState",
+    },
+);
 
 /// The importer's logger with its environment.
 struct CLogger {
@@ -57,14 +67,6 @@ fn guard(
     f: impl FnOnce(&mut Instance) -> Status,
 ) -> fmi3Status {
     ffi::guard(&INSTANCES, c, name, f) as fmi3Status
-}
-
-fn fmu_state<'a>(s: fmi3FMUState) -> Option<&'a mut FmuState> {
-    ffi::fmu_state(&STATES, s)
-}
-
-fn new_state(inst: &Instance, fname: &str, st: Box<FmuState>) -> Result<fmi3FMUState, Status> {
-    ffi::new_state(&STATES, inst, fname, "fmi3FreeFMUState", st)
 }
 
 /// The error of a call with NULL output arguments (`(name, is NULL)`), off the fast path.
@@ -522,37 +524,15 @@ pub unsafe extern "C" fn fmi3GetFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    const F: &str = "fmi3GetFMUState";
-    guard(instance, F, |inst| {
-        let slot = tri!(unsafe { out_ptr(inst, F, "FMUState", FMUState) });
-        let existing = if slot.is_null() {
-            None
-        } else {
-            match fmu_state(*slot) {
-                Some(s) => Some(s),
-                None => {
-                    inst.log_error(&format!(
-                        "{F}: *FMUState is not NULL and not a state of this FMU"
-                    ));
-                    return Status::Error;
-                }
-            }
-        };
-        match inst.get_fmu_state3(existing) {
-            Ok(Some(new)) => {
-                *slot = tri!(new_state(inst, F, new));
-                Status::Ok
-            }
-            Ok(None) => Status::Ok,
-            Err(s) => s,
-        }
+    guard(instance, STATES.names.get, |inst| unsafe {
+        STATES.get(inst, FMUState, |i, into| i.get_fmu_state3(into))
     })
 }
 
 #[no_mangle]
 pub extern "C" fn fmi3SetFMUState(instance: fmi3Instance, FMUState: fmi3FMUState) -> fmi3Status {
     guard(instance, "fmi3SetFMUState", |inst| {
-        inst.set_fmu_state3(fmu_state(FMUState).map(|s| &*s))
+        inst.set_fmu_state3(STATES.state(FMUState))
     })
 }
 
@@ -563,25 +543,8 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
     instance: fmi3Instance,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    guard(instance, "fmi3FreeFMUState", |inst| {
-        let s = inst.free_fmu_state3();
-        if s != Status::Ok || FMUState.is_null() {
-            return s;
-        }
-        // SAFETY: non-NULL pointer to the importer's fmi3FMUState variable.
-        let slot = unsafe { &mut *FMUState };
-        if slot.is_null() {
-            return Status::Ok;
-        }
-        if STATES.remove(*slot as usize).is_none() {
-            inst.log_error(
-                "fmi3FreeFMUState: *FMUState is not a live state of this FMU (already freed, or \
-                 never returned by fmi3GetFMUState / fmi3DeserializeFMUState)",
-            );
-            return Status::Error;
-        }
-        *slot = ptr::null_mut();
-        Status::Ok
+    guard(instance, STATES.names.free, |inst| unsafe {
+        STATES.free(inst, FMUState, inst.free_fmu_state3())
     })
 }
 
@@ -593,11 +556,8 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
     FMUState: fmi3FMUState,
     size: *mut usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SerializedFMUStateSize";
-    guard(instance, F, |inst| {
-        let out = tri!(unsafe { out_ptr(inst, F, "size", size) });
-        *out = tri!(inst.serialized_fmu_state_size3(fmu_state(FMUState).map(|s| &*s)));
-        Status::Ok
+    guard(instance, STATES.names.size, |inst| unsafe {
+        STATES.size(inst, FMUState, size, |i, s| i.serialized_fmu_state_size3(s))
     })
 }
 
@@ -610,10 +570,10 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
     serializedState: *mut fmi3Byte,
     size: usize,
 ) -> fmi3Status {
-    const F: &str = "fmi3SerializeFMUState";
-    guard(instance, F, |inst| {
-        let out = tri!(unsafe { slice_mut(inst, F, "serializedState", serializedState, size) });
-        inst.serialize_fmu_state3(fmu_state(FMUState).map(|s| &*s), out)
+    guard(instance, STATES.names.serialize, |inst| unsafe {
+        STATES.serialize(inst, FMUState, serializedState, size, |i, s, out| {
+            i.serialize_fmu_state3(s, out)
+        })
     })
 }
 
@@ -626,16 +586,10 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     size: usize,
     FMUState: *mut fmi3FMUState,
 ) -> fmi3Status {
-    const F: &str = "fmi3DeserializeFMUState";
-    guard(instance, F, |inst| {
-        let bytes = tri!(unsafe { slice(inst, F, "serializedState", serializedState, size) });
-        let slot = tri!(unsafe { out_ptr(inst, F, "FMUState", FMUState) });
-        match inst.deserialize_fmu_state3(bytes, fmu_state(*slot)) {
-            Ok(Some(new)) => *slot = tri!(new_state(inst, F, new)),
-            Ok(None) => {}
-            Err(s) => return s,
-        }
-        Status::Ok
+    guard(instance, STATES.names.deserialize, |inst| unsafe {
+        STATES.deserialize(inst, serializedState, size, FMUState, |i, bytes, into| {
+            i.deserialize_fmu_state3(bytes, into)
+        })
     })
 }
 
