@@ -688,9 +688,13 @@ impl Instance {
     // ----- Co-Simulation -------------------------------------------------------------------
 
     pub fn do_step(&mut self, tc: f64, h: f64) -> Status {
-        self.run(&func::DO_STEP, |c| {
-            dispatch!(c, c => c.do_step(tc, h)).map(|_| None)
-        })
+        self.step_as(&func::DO_STEP, tc, h)
+    }
+
+    /// One communication step (both versions; `f` names the function).
+    #[inline]
+    fn step_as(&mut self, f: &Func, tc: f64, h: f64) -> Status {
+        self.run(f, |c| dispatch!(c, c => c.do_step(tc, h)).map(|_| None))
     }
 
     pub fn set_real_input_derivatives(
@@ -758,10 +762,7 @@ impl Instance {
     }
 
     pub fn new_discrete_states(&mut self, info: &mut EventInfo) -> Status {
-        self.run(&func::NEW_DISCRETE_STATES, |_| {
-            *info = EventInfo::default();
-            Ok(None)
-        })
+        self.no_discrete_states(&func::NEW_DISCRETE_STATES, info)
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Status {
@@ -777,41 +778,72 @@ impl Instance {
     }
 
     pub fn set_time(&mut self, t: f64) -> Status {
-        self.run(&func::SET_TIME, |c| {
-            dispatch!(c, c => c.set_time(t)).map(|_| None)
-        })
+        self.set_time_as(&func::SET_TIME, t)
     }
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Status {
-        self.run(&func::SET_CONTINUOUS_STATES, |c| {
+        self.set_states_as(&func::SET_CONTINUOUS_STATES, x)
+    }
+
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
+        self.get_states_as(&func::GET_CONTINUOUS_STATES, out)
+    }
+
+    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
+        self.derivatives_as(&func::GET_DERIVATIVES, out)
+    }
+
+    pub fn get_nominals(&mut self, out: &mut [f64]) -> Status {
+        self.nominals_as(&func::GET_NOMINALS, out)
+    }
+
+    pub fn get_event_indicators(&mut self, n: usize) -> Status {
+        self.event_indicators_as(&func::GET_EVENT_INDICATORS, "ni", n)
+    }
+
+    // The Model Exchange functions of both versions; `f` names the function.
+
+    /// No events: nothing to update, nothing asked for.
+    fn no_discrete_states(&mut self, f: &Func, info: &mut EventInfo) -> Status {
+        self.run(f, |_| {
+            *info = EventInfo::default();
+            Ok(None)
+        })
+    }
+
+    fn set_time_as(&mut self, f: &Func, t: f64) -> Status {
+        self.run(f, |c| dispatch!(c, c => c.set_time(t)).map(|_| None))
+    }
+
+    fn set_states_as(&mut self, f: &Func, x: &[f64]) -> Status {
+        self.run(f, |c| {
             dispatch!(c, c => c.set_continuous_states(x)).map(|_| None)
         })
     }
 
-    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func::GET_CONTINUOUS_STATES, |c| {
+    fn get_states_as(&mut self, f: &Func, out: &mut [f64]) -> Status {
+        self.run(f, |c| {
             dispatch!(c, c => c.get_continuous_states(out)).map(|_| None)
         })
     }
 
-    pub fn get_derivatives(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func::GET_DERIVATIVES, |c| {
+    fn derivatives_as(&mut self, f: &Func, out: &mut [f64]) -> Status {
+        self.run(f, |c| {
             dispatch!(c, c => c.get_derivatives(out)).map(|_| None)
         })
     }
 
-    pub fn get_nominals(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func::GET_NOMINALS, |c| {
-            dispatch!(c, c => c.get_nominals(out)).map(|_| None)
-        })
+    fn nominals_as(&mut self, f: &Func, out: &mut [f64]) -> Status {
+        self.run(f, |c| dispatch!(c, c => c.get_nominals(out)).map(|_| None))
     }
 
-    pub fn get_event_indicators(&mut self, n: usize) -> Status {
-        self.run(&func::GET_EVENT_INDICATORS, |_| {
+    /// There are none: only `n = 0` (the argument named `arg`) is right.
+    fn event_indicators_as(&mut self, f: &Func, arg: &str, n: usize) -> Status {
+        self.run(f, |_| {
             if n == 0 {
                 Ok(None)
             } else {
-                Err(format!("ni = {n}: this model has 0 event indicators"))
+                Err(format!("{arg} = {n}: this model has 0 event indicators"))
             }
         })
     }

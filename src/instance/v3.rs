@@ -112,6 +112,25 @@ fn describe(v: &Variable) -> String {
     format!("variable {} (valueReference {})", v.name, v.vr)
 }
 
+/// The error of a variable `v` used as one of type `wanted`.
+fn wrong_type(v: &Variable, wanted: &str) -> String {
+    format!(
+        "{} is of type {}, not {wanted}",
+        describe(v),
+        type_name(v.kind)
+    )
+}
+
+/// An FMI 3.0 variable type: the kinds of the variable table it accepts, and its name.
+#[derive(Clone, Copy)]
+struct Type3(fn(Kind) -> bool, &'static str);
+
+const FLOAT64: Type3 = Type3(|k| k == Kind::Real, "Float64");
+const INT32: Type3 = Type3(|k| k == Kind::Integer, "Int32");
+/// The enumerations, whose values FMI 3.0 passes as Int64.
+const INT64: Type3 = Type3(|k| matches!(k, Kind::Enumeration(_)), "Enumeration (Int64)");
+const BOOLEAN: Type3 = Type3(|k| k == Kind::Boolean, "Boolean");
+
 /// The FMI 3.0 form of a core message that names an FMI 2.0 function.
 pub fn fmi3_text(message: &str) -> std::borrow::Cow<'_, str> {
     if !message.contains("fmi2") {
@@ -225,15 +244,28 @@ impl Instance {
     }
 
     pub fn enter_event_mode3(&mut self) -> Status {
-        if self.core.fmu_type() == FmuType::CoSimulation {
-            self.log_call(&func3::ENTER_EVENT_MODE);
-            self.log_error(
-                "fmi3EnterEventMode: this Co-Simulation FMU has no Event Mode (hasEventMode = \
-                 false, instantiated with eventModeUsed = false)",
-            );
+        let f = &func3::ENTER_EVENT_MODE;
+        if self.no_event_mode(
+            f,
+            "hasEventMode = false, instantiated with eventModeUsed = false",
+        ) {
             return Status::Error;
         }
-        self.enter(&func3::ENTER_EVENT_MODE, FmiState::EventMode)
+        self.enter(f, FmiState::EventMode)
+    }
+
+    /// Whether `f` is called in a Co-Simulation instance, which has no Event Mode; then it is
+    /// logged as an error with `why`.
+    fn no_event_mode(&self, f: &Func, why: &str) -> bool {
+        if self.core.fmu_type() != FmuType::CoSimulation {
+            return false;
+        }
+        self.log_call(f);
+        self.log_error(&format!(
+            "{}: this Co-Simulation FMU has no Event Mode ({why})",
+            f.name
+        ));
+        true
     }
 
     pub fn terminate3(&mut self) -> Status {
@@ -258,28 +290,40 @@ impl Instance {
         ))
     }
 
-    /// Every value reference known has a variable of the type `want` accepts; unknown ones are
-    /// left to the core, whose message names the model.
-    fn check_kinds(
-        system: System,
-        vrs: &[u32],
-        n_values: usize,
-        want: fn(Kind) -> bool,
-        wanted: &str,
-    ) -> Result<(), String> {
+    /// Every value reference known has a variable of type `ty`; unknown ones are left to the
+    /// core, whose message names the model.
+    fn check_kinds(system: System, vrs: &[u32], n_values: usize, ty: Type3) -> Result<(), String> {
         Self::check_count(vrs.len(), n_values)?;
         for &vr in vrs {
             if let Some(v) = variables::find(system, vr) {
-                if !want(v.kind) {
-                    return Err(format!(
-                        "{} is of type {}, not {wanted}",
-                        describe(v),
-                        type_name(v.kind)
-                    ));
+                if !(ty.0)(v.kind) {
+                    return Err(wrong_type(v, ty.1));
                 }
             }
         }
         Ok(())
+    }
+
+    /// A get of type `ty` through the core's `i32` values (`get`), each converted by `conv`.
+    fn get_via_i32<T>(
+        &mut self,
+        f: &Func,
+        ty: Type3,
+        vrs: &[u32],
+        out: &mut [T],
+        get: impl FnOnce(&mut AnyCore, &mut [i32]) -> Result<(), Rejected>,
+        conv: fn(i32) -> T,
+    ) -> Status {
+        let sys = self.system();
+        self.run(f, |c| {
+            Self::check_kinds(sys, vrs, out.len(), ty)?;
+            let mut v = vec![0i32; vrs.len()];
+            get(c, &mut v)?;
+            for (o, x) in out.iter_mut().zip(v) {
+                *o = conv(x);
+            }
+            Ok(None)
+        })
     }
 
     /// The Float64 variables: the Reals of the variable table and the independent variable
@@ -293,7 +337,7 @@ impl Instance {
             let Err(e) = dispatch!(&mut *c, c => c.get_real(vrs, out)) else {
                 return Ok(None);
             };
-            Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Real, "Float64")?;
+            Self::check_kinds(sys, vrs, out.len(), FLOAT64)?;
             if !vrs.contains(&VR_TIME) {
                 return Err(e);
             }
@@ -327,7 +371,7 @@ impl Instance {
                 Ok(w) => return Ok(w),
                 Err(e) => e,
             };
-            Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Real, "Float64")?;
+            Self::check_kinds(sys, vrs, values.len(), FLOAT64)?;
             if vrs.contains(&VR_TIME) {
                 return Err(format!(
                     "variable time (valueReference {VR_TIME}) is the independent variable: it \
@@ -343,7 +387,7 @@ impl Instance {
     pub fn get_int32(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         let sys = self.system();
         self.run(&func3::GET_INT32, |c| {
-            Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Integer, "Int32")?;
+            Self::check_kinds(sys, vrs, out.len(), INT32)?;
             dispatch!(c, c => c.get_integer(vrs, out)).map(|_| None)
         })
     }
@@ -351,31 +395,21 @@ impl Instance {
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Status {
         let sys = self.system();
         self.run(&func3::SET_INT32, |c| {
-            Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Integer, "Int32")?;
+            Self::check_kinds(sys, vrs, values.len(), INT32)?;
             dispatch!(c, c => c.set_integer(vrs, values)).map(|_| None)
         })
     }
 
     /// The enumerations (`reference_source`, `solver`), whose values FMI 3.0 passes as Int64.
     pub fn get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> Status {
-        let sys = self.system();
-        self.run(&func3::GET_INT64, |c| {
-            let is_enum = |k| matches!(k, Kind::Enumeration(_));
-            Self::check_kinds(sys, vrs, out.len(), is_enum, "Enumeration (Int64)")?;
-            let mut v = vec![0i32; vrs.len()];
-            dispatch!(c, c => c.get_integer(vrs, &mut v))?;
-            for (o, x) in out.iter_mut().zip(v) {
-                *o = i64::from(x);
-            }
-            Ok(None)
-        })
+        let get = |c: &mut AnyCore, v: &mut [i32]| dispatch!(c, c => c.get_integer(vrs, v));
+        self.get_via_i32(&func3::GET_INT64, INT64, vrs, out, get, i64::from)
     }
 
     pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Status {
         let sys = self.system();
         self.run(&func3::SET_INT64, |c| {
-            let is_enum = |k| matches!(k, Kind::Enumeration(_));
-            Self::check_kinds(sys, vrs, values.len(), is_enum, "Enumeration (Int64)")?;
+            Self::check_kinds(sys, vrs, values.len(), INT64)?;
             let mut narrow = Vec::with_capacity(values.len());
             for (&vr, &x) in vrs.iter().zip(values) {
                 match i32::try_from(x) {
@@ -396,22 +430,16 @@ impl Instance {
     }
 
     pub fn get_boolean3(&mut self, vrs: &[u32], out: &mut [u8]) -> Status {
-        let sys = self.system();
-        self.run(&func3::GET_BOOLEAN, |c| {
-            Self::check_kinds(sys, vrs, out.len(), |k| k == Kind::Boolean, "Boolean")?;
-            let mut v = vec![0i32; vrs.len()];
-            dispatch!(c, c => c.get_boolean(vrs, &mut v))?;
-            for (o, x) in out.iter_mut().zip(v) {
-                *o = u8::from(x != 0);
-            }
-            Ok(None)
+        let get = |c: &mut AnyCore, v: &mut [i32]| dispatch!(c, c => c.get_boolean(vrs, v));
+        self.get_via_i32(&func3::GET_BOOLEAN, BOOLEAN, vrs, out, get, |x| {
+            u8::from(x != 0)
         })
     }
 
     pub fn set_boolean3(&mut self, vrs: &[u32], values: &[u8]) -> Status {
         let sys = self.system();
         self.run(&func3::SET_BOOLEAN, |c| {
-            Self::check_kinds(sys, vrs, values.len(), |k| k == Kind::Boolean, "Boolean")?;
+            Self::check_kinds(sys, vrs, values.len(), BOOLEAN)?;
             let wide: Vec<i32> = values.iter().map(|&b| i32::from(b != 0)).collect();
             dispatch!(c, c => c.set_boolean(vrs, &wide)).map(|_| None)
         })
@@ -422,19 +450,11 @@ impl Instance {
     pub fn no_variables_of(&mut self, f: &Func, ty: &str, vrs: &[u32], n_values: usize) -> Status {
         let sys = self.system();
         self.run(f, |_| {
-            if n_values != vrs.len() {
-                return Err(format!(
-                    "nValues = {n_values} but nValueReferences = {}: every variable of this \
-                     FMU is a scalar",
-                    vrs.len()
-                ));
-            }
+            Self::check_count(vrs.len(), n_values)?;
             match vrs.first() {
                 None => Ok(None),
                 Some(&vr) => Err(match variables::find(sys, vr) {
-                    Some(v) => {
-                        format!("{} is of type {}, not {ty}", describe(v), type_name(v.kind))
-                    }
+                    Some(v) => wrong_type(v, ty),
                     None => format!(
                         "unknown valueReference {vr}: MotionStage{} has no {ty} variables",
                         core::capitalized(sys)
@@ -573,18 +593,11 @@ impl Instance {
     // ----- Model Exchange ------------------------------------------------------------------
 
     pub fn update_discrete_states3(&mut self, info: &mut DiscreteStatesUpdate) -> Status {
-        if self.core.fmu_type() == FmuType::CoSimulation {
-            self.log_call(&func3::UPDATE_DISCRETE_STATES);
-            self.log_error(
-                "fmi3UpdateDiscreteStates: this Co-Simulation FMU has no Event Mode \
-                 (hasEventMode = false)",
-            );
+        let f = &func3::UPDATE_DISCRETE_STATES;
+        if self.no_event_mode(f, "hasEventMode = false") {
             return Status::Error;
         }
-        self.run(&func3::UPDATE_DISCRETE_STATES, |_| {
-            *info = EventInfo::default();
-            Ok(None)
-        })
+        self.no_discrete_states(f, info)
     }
 
     pub fn enter_continuous_time_mode3(&mut self) -> Status {
@@ -600,45 +613,27 @@ impl Instance {
     }
 
     pub fn set_time3(&mut self, t: f64) -> Status {
-        self.run(&func3::SET_TIME, |c| {
-            dispatch!(c, c => c.set_time(t)).map(|_| None)
-        })
+        self.set_time_as(&func3::SET_TIME, t)
     }
 
     pub fn set_continuous_states3(&mut self, x: &[f64]) -> Status {
-        self.run(&func3::SET_CONTINUOUS_STATES, |c| {
-            dispatch!(c, c => c.set_continuous_states(x)).map(|_| None)
-        })
+        self.set_states_as(&func3::SET_CONTINUOUS_STATES, x)
     }
 
     pub fn get_continuous_states3(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func3::GET_CONTINUOUS_STATES, |c| {
-            dispatch!(c, c => c.get_continuous_states(out)).map(|_| None)
-        })
+        self.get_states_as(&func3::GET_CONTINUOUS_STATES, out)
     }
 
     pub fn get_continuous_state_derivatives3(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func3::GET_CONTINUOUS_STATE_DERIVATIVES, |c| {
-            dispatch!(c, c => c.get_derivatives(out)).map(|_| None)
-        })
+        self.derivatives_as(&func3::GET_CONTINUOUS_STATE_DERIVATIVES, out)
     }
 
     pub fn get_nominals3(&mut self, out: &mut [f64]) -> Status {
-        self.run(&func3::GET_NOMINALS, |c| {
-            dispatch!(c, c => c.get_nominals(out)).map(|_| None)
-        })
+        self.nominals_as(&func3::GET_NOMINALS, out)
     }
 
     pub fn get_event_indicators3(&mut self, n: usize) -> Status {
-        self.run(&func3::GET_EVENT_INDICATORS, |_| {
-            if n == 0 {
-                Ok(None)
-            } else {
-                Err(format!(
-                    "nEventIndicators = {n}: this model has 0 event indicators"
-                ))
-            }
-        })
+        self.event_indicators_as(&func3::GET_EVENT_INDICATORS, "nEventIndicators", n)
     }
 
     /// fmi3GetNumberOfContinuousStates (`events = false`) or fmi3GetNumberOfEventIndicators.
@@ -661,9 +656,7 @@ impl Instance {
     /// One communication step; the time reached (the last successful time) is returned with
     /// every status, as `fmi3DoStep`'s `lastSuccessfulTime`.
     pub fn do_step3(&mut self, tc: f64, h: f64) -> (Status, f64) {
-        let s = self.run(&func3::DO_STEP, |c| {
-            dispatch!(c, c => c.do_step(tc, h)).map(|_| None)
-        });
+        let s = self.step_as(&func3::DO_STEP, tc, h);
         (s, dispatch!(&self.core, c => c.last_successful_time))
     }
 
@@ -674,14 +667,7 @@ impl Instance {
         out: &mut [f64],
     ) -> Status {
         self.run(&func3::GET_OUTPUT_DERIVATIVES, |c| {
-            if out.len() != vrs.len() {
-                return Err(format!(
-                    "nValues = {} but nValueReferences = {}: every variable of this FMU is a \
-                     scalar",
-                    out.len(),
-                    vrs.len()
-                ));
-            }
+            Self::check_count(vrs.len(), out.len())?;
             dispatch!(c, c => c.get_output_derivatives(vrs, orders, out)).map(|_| None)
         })
     }
