@@ -5,8 +5,7 @@ mod fmi3_support;
 use fmi3_support::*;
 
 mod alloc_counter;
-use alloc_counter::{ALLOCATIONS, COUNTING};
-use std::sync::atomic::Ordering;
+use alloc_counter::assert_steps_do_not_allocate;
 
 #[test]
 fn fmi3_co_simulation_steps_do_not_allocate() {
@@ -17,32 +16,16 @@ fn fmi3_co_simulation_steps_do_not_allocate() {
         let outs: Vec<u32> = state_vrs(s).into_iter().chain(output_vrs(s)).collect();
         let mut y = vec![0.0; outs.len()];
         let inputs = [VR_R, VR_R_DOT, VR_R_DDOT, VR_F_EXT];
-        let mut t = 0.0;
         let h = 1e-3;
-        let mut step = |t: f64, count: bool| {
+        let step = |t: f64| {
             let u = [0.01 * t, 0.01, 0.0, 0.1];
-            COUNTING.with(|c| c.set(count));
             let a = unsafe { fmi3SetFloat64(f.c, inputs.as_ptr(), 4, u.as_ptr(), 4) };
             let (b, _) = f.step(t, h);
             let c = f.get_f64(&outs, &mut y);
-            COUNTING.with(|c| c.set(false));
-            assert_eq!([a, b, c], [OK; 3]);
+            [a, b, c]
         };
-        for _ in 0..10 {
-            step(t, false);
-            t += h;
-        }
-        ALLOCATIONS.store(0, Ordering::SeqCst);
-        for _ in 0..500 {
-            step(t, true);
-            t += h;
-        }
-        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "{s:?}");
-        // The counter works: a rejected step formats its message.
-        COUNTING.with(|c| c.set(true));
-        let (st, _) = f.step(t, 0.0);
-        COUNTING.with(|c| c.set(false));
-        assert_eq!(st, ERR);
-        assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+        // A step of size 0 is refused.
+        let rejected = |t| f.step(t, 0.0).0;
+        assert_steps_do_not_allocate(&format!("{s:?}"), h, (OK, ERR), step, rejected);
     }
 }

@@ -4,7 +4,8 @@
 //! naming what is wrong, and an instance that still works).
 
 mod fmi3_support;
-#[allow(unused_imports)]
+// Both support modules load their shared part, fmi_common, each as its own module.
+#[allow(clippy::duplicate_mod)]
 mod fmi_support;
 
 use fmi3_support::*;

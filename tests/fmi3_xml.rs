@@ -2,31 +2,17 @@
 //! `cargo run --release -p fmu-build` after changing the interface), their instantiation tokens
 //! are the ones fmi3Instantiate* accept, and they list the same variables as the FMI 2.0 ones.
 
+mod fmi_common;
+use fmi_common::{assert_braced_uuid, assert_checked_in, SYSTEMS};
+
 use motion_stage::instance::model_description::{
-    guid, instantiation_token, model_description_xml, model_description_xml3, model_identifier,
+    guid, instantiation_token, model_description_xml, model_description_xml3,
 };
 use motion_stage::instance::variables::VARIABLES;
-use motion_stage::model::System;
-use std::path::Path;
-
-const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
-
-fn checked_in(s: System) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("modelDescription/fmi3")
-        .join(format!("{}.xml", model_identifier(s)));
-    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 #[test]
 fn checked_in_fmi3_model_descriptions_equal_the_generated_ones() {
-    for s in SYSTEMS {
-        assert!(
-            checked_in(s) == model_description_xml3(s),
-            "modelDescription/fmi3/{}.xml is out of date: run `cargo run --release -p fmu-build`",
-            model_identifier(s)
-        );
-    }
+    assert_checked_in("modelDescription/fmi3", model_description_xml3);
 }
 
 #[test]
@@ -35,13 +21,7 @@ fn tokens_are_uuids_distinct_from_each_other_and_from_the_guids() {
     assert_ne!(tokens[0], tokens[1]);
     for (s, t) in SYSTEMS.into_iter().zip(tokens) {
         assert_ne!(t, guid(s), "FMI 3.0 and 2.0 describe different interfaces");
-        assert_eq!(t.len(), 38);
-        let parts: Vec<usize> = t
-            .trim_matches(|c| c == '{' || c == '}')
-            .split('-')
-            .map(str::len)
-            .collect();
-        assert_eq!(parts, [8, 4, 4, 4, 12]);
+        assert_braced_uuid(t);
         let xml = model_description_xml3(s);
         assert!(xml.contains(&format!("instantiationToken=\"{t}\"")));
         assert!(xml.contains("fmiVersion=\"3.0\""));

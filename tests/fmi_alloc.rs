@@ -5,8 +5,7 @@ mod fmi_support;
 use fmi_support::*;
 
 mod alloc_counter;
-use alloc_counter::{ALLOCATIONS, COUNTING};
-use std::sync::atomic::Ordering;
+use alloc_counter::assert_steps_do_not_allocate;
 
 #[test]
 fn co_simulation_steps_do_not_allocate() {
@@ -17,11 +16,9 @@ fn co_simulation_steps_do_not_allocate() {
         let outs = output_vrs(s);
         let mut y = vec![0.0; outs.len()];
         let inputs = [VR_R, VR_R_DOT, VR_R_DDOT, VR_F_EXT];
-        let mut t = 0.0;
         let h = 1e-3;
-        let mut step = |t: f64, count: bool| {
+        let step = |t: f64| {
             let u = [0.01 * t, 0.01, 0.0, 0.1];
-            COUNTING.with(|c| c.set(count));
             let a = fmi2SetReal(f.c, inputs.as_ptr(), 4, u.as_ptr());
             let b = fmi2SetRealInputDerivatives(
                 f.c,
@@ -32,24 +29,10 @@ fn co_simulation_steps_do_not_allocate() {
             );
             let c = fmi2DoStep(f.c, t, h, 1);
             let d = fmi2GetReal(f.c, outs.as_ptr(), outs.len(), y.as_mut_ptr());
-            COUNTING.with(|c| c.set(false));
-            assert_eq!([a, b, c, d], [OK; 4]);
+            [a, b, c, d]
         };
-        for _ in 0..10 {
-            step(t, false);
-            t += h;
-        }
-        ALLOCATIONS.store(0, Ordering::SeqCst);
-        for _ in 0..500 {
-            step(t, true);
-            t += h;
-        }
-        assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "{s:?}");
-        // The counter works: a rejected step formats its message.
-        COUNTING.with(|c| c.set(true));
-        let st = fmi2DoStep(f.c, t, 0.0, 1);
-        COUNTING.with(|c| c.set(false));
-        assert_eq!(st, ERR);
-        assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+        // A step of size 0 is refused.
+        let rejected = |t| fmi2DoStep(f.c, t, 0.0, 1);
+        assert_steps_do_not_allocate(&format!("{s:?}"), h, (OK, ERR), step, rejected);
     }
 }

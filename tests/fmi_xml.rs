@@ -5,26 +5,12 @@
 mod fmi_support;
 use fmi_support::*;
 
-use motion_stage::instance::model_description::{model_description_xml, model_identifier};
+use motion_stage::instance::model_description::model_description_xml;
 use motion_stage::model::{Alpha, Beta, StageModel};
-use std::path::Path;
-
-fn checked_in(s: System) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("modelDescription")
-        .join(format!("{}.xml", model_identifier(s)));
-    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 #[test]
 fn checked_in_model_descriptions_equal_the_generated_ones() {
-    for s in SYSTEMS {
-        assert!(
-            checked_in(s) == model_description_xml(s),
-            "modelDescription/{}.xml is out of date: run `cargo run --release -p fmu-build`",
-            model_identifier(s)
-        );
-    }
+    assert_checked_in("modelDescription", model_description_xml);
 }
 
 #[test]
@@ -33,18 +19,7 @@ fn guids_are_well_formed_distinct_and_in_the_xml() {
     let gb = guid(System::Beta);
     assert_ne!(ga, gb);
     for (s, g) in [(System::Alpha, &ga), (System::Beta, &gb)] {
-        assert_eq!(g.len(), 38);
-        let parts: Vec<&str> = g
-            .trim_matches(|c| c == '{' || c == '}')
-            .split('-')
-            .collect();
-        assert_eq!(
-            parts.iter().map(|p| p.len()).collect::<Vec<_>>(),
-            vec![8, 4, 4, 4, 12]
-        );
-        assert!(parts
-            .iter()
-            .all(|p| p.chars().all(|c| c.is_ascii_hexdigit())));
+        assert_braced_uuid(g);
         assert!(model_description_xml(s).contains(&format!("guid=\"{g}\"")));
         assert_eq!(&guid(s), g, "deterministic");
     }

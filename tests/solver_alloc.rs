@@ -6,16 +6,14 @@ use motion_stage::model::stage::{Beta, Stage, StageModel};
 use motion_stage::solver::{Integrator, Method, Settings};
 use nalgebra::SVector;
 mod alloc_counter;
-use alloc_counter::{ALLOCATIONS, COUNTING};
+use alloc_counter::{counted, ALLOCATIONS};
 use std::sync::atomic::Ordering;
 
 #[test]
 fn integrate_to_does_not_allocate() {
     // The counter does see an allocation on this thread.
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    std::hint::black_box(vec![0u8; 16]);
-    COUNTING.with(|c| c.set(false));
+    counted(|| std::hint::black_box(vec![0u8; 16]));
     assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 1);
 
     let stiff = Params {
@@ -29,14 +27,14 @@ fn integrate_to_does_not_allocate() {
             let s = Settings::with_nominals(method, 1e-6, &sys.state_nominals());
             let mut ig = Integrator::new(s, 0.0, SVector::zeros());
             let before = ALLOCATIONS.load(Ordering::SeqCst);
-            COUNTING.with(|c| c.set(true));
-            for i in 1..=200u32 {
-                if i % 50 == 0 {
-                    ig.invalidate();
+            counted(|| {
+                for i in 1..=200u32 {
+                    if i % 50 == 0 {
+                        ig.invalidate();
+                    }
+                    ig.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
                 }
-                ig.integrate_to(&sys, f64::from(i) * 1e-3).unwrap();
-            }
-            COUNTING.with(|c| c.set(false));
+            });
             let after = ALLOCATIONS.load(Ordering::SeqCst);
             assert!(ig.stats().steps > 100);
             assert_eq!(

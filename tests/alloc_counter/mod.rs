@@ -28,3 +28,37 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+
+/// `f` with the allocations on this thread counted.
+pub fn counted<R>(f: impl FnOnce() -> R) -> R {
+    COUNTING.with(|c| c.set(true));
+    let r = f();
+    COUNTING.with(|c| c.set(false));
+    r
+}
+
+/// Asserts that a Co-Simulation hot path allocates nothing: `step(t)` (its FMI calls' statuses,
+/// each `ok`) 10 times uncounted, then 500 times counted, `h` apart. Then that the counter
+/// works: `rejected(t)`, a step refused with `err`, formats its message.
+#[allow(dead_code)]
+pub fn assert_steps_do_not_allocate<const N: usize>(
+    what: &str,
+    h: f64,
+    (ok, err): (i32, i32),
+    mut step: impl FnMut(f64) -> [i32; N],
+    rejected: impl FnOnce(f64) -> i32,
+) {
+    let mut t = 0.0;
+    for _ in 0..10 {
+        assert_eq!(step(t), [ok; N]);
+        t += h;
+    }
+    ALLOCATIONS.store(0, Ordering::SeqCst);
+    for _ in 0..500 {
+        assert_eq!(counted(|| step(t)), [ok; N]);
+        t += h;
+    }
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "{what}");
+    assert_eq!(counted(|| rejected(t)), err);
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > 0);
+}

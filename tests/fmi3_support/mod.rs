@@ -2,17 +2,18 @@
 //! with a recording logger, typed getters and setters, and a Co-Simulation run.
 #![allow(dead_code, unused_imports)]
 
-use std::ffi::{CStr, CString};
+use std::ffi::CString;
 use std::ptr;
-use std::sync::Mutex;
 
+#[path = "../fmi_common/mod.rs"]
+pub mod common;
+
+pub use common::*;
 pub use motion_stage::fmi3::types::*;
 pub use motion_stage::fmi3::*;
 pub use motion_stage::instance::model_description::{instantiation_token, VR_TIME};
 pub use motion_stage::instance::variables::*;
 pub use motion_stage::model::System;
-
-pub const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
 
 /// One log call as the importer saw it.
 #[derive(Clone, Debug, PartialEq)]
@@ -26,15 +27,7 @@ pub struct Record {
 /// Collects log calls; its address is the instanceEnvironment.
 #[derive(Debug, Default)]
 pub struct Recorder {
-    records: Mutex<Vec<Record>>,
-}
-
-fn text(p: fmi3String) -> String {
-    if p.is_null() {
-        return String::new();
-    }
-    // SAFETY: the FMU passes NUL-terminated strings.
-    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    records: Records<Record>,
 }
 
 pub unsafe extern "C" fn record(
@@ -54,9 +47,7 @@ pub unsafe extern "C" fn record(
         category: text(category),
         message: text(message),
     };
-    if let Ok(mut r) = rec.records.lock() {
-        r.push(entry);
-    }
+    rec.records.push(entry);
 }
 
 impl Recorder {
@@ -64,10 +55,7 @@ impl Recorder {
         self as *const Self as *mut std::ffi::c_void
     }
     pub fn take(&self) -> Vec<Record> {
-        self.records
-            .lock()
-            .map(|mut r| std::mem::take(&mut *r))
-            .unwrap_or_default()
+        self.records.take()
     }
 }
 
@@ -219,12 +207,7 @@ impl Fmu3 {
 
     /// Asserts that the last call logged an error containing every `needle`.
     pub fn expect_error(&self, needles: &[&str]) {
-        let errs = self.errors();
-        assert!(!errs.is_empty(), "no error logged, expected {needles:?}");
-        let last = errs.last().unwrap();
-        for n in needles {
-            assert!(last.contains(n), "error {last:?} does not mention {n:?}");
-        }
+        expect_last_error(&self.errors(), needles);
     }
 }
 
@@ -232,42 +215,4 @@ impl Drop for Fmu3 {
     fn drop(&mut self) {
         fmi3FreeInstance(self.c);
     }
-}
-
-/// The state value references of `system` in state order.
-pub fn state_vrs(system: System) -> Vec<u32> {
-    match system {
-        System::Alpha => vec![VR_Q_T, VR_V_T, VR_Z, VR_E_INT],
-        System::Beta => vec![VR_Q_T, VR_Q_B, VR_V_T, VR_V_B, VR_Z, VR_E_INT],
-    }
-}
-
-pub fn derivative_vrs(system: System) -> Vec<u32> {
-    match system {
-        System::Alpha => vec![VR_DER_Q_T, VR_DER_V_T, VR_DER_Z, VR_DER_E_INT],
-        System::Beta => vec![
-            VR_DER_Q_T,
-            VR_DER_Q_B,
-            VR_DER_V_T,
-            VR_DER_V_B,
-            VR_DER_Z,
-            VR_DER_E_INT,
-        ],
-    }
-}
-
-/// The non-state outputs of `system`.
-pub fn output_vrs(system: System) -> Vec<u32> {
-    [
-        VR_R_REF,
-        VR_E,
-        VR_E_DOT,
-        VR_E_B,
-        VR_F_FRICTION,
-        VR_F_FI,
-        VR_F_CONTROL,
-    ]
-    .into_iter()
-    .filter(|&vr| system == System::Beta || (vr != VR_E_B && vr != VR_F_FI))
-    .collect()
 }

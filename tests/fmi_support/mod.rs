@@ -1,11 +1,14 @@
 //! Shared helpers of the tests that drive the exported FMI functions directly.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::ffi::CString;
 
+#[path = "../fmi_common/mod.rs"]
+pub mod common;
 pub mod ffi;
 pub mod recorder;
 
+pub use common::*;
 pub use ffi::*;
 pub use motion_stage::fmi2::types::*;
 pub use motion_stage::instance::model_description::guid;
@@ -110,12 +113,7 @@ impl Fmu {
 
     /// Asserts that exactly the last call logged an error containing every `needle`.
     pub fn expect_error(&self, needles: &[&str]) {
-        let errs = self.errors();
-        assert!(!errs.is_empty(), "no error logged, expected {needles:?}");
-        let last = errs.last().unwrap();
-        for n in needles {
-            assert!(last.contains(n), "error {last:?} does not mention {n:?}");
-        }
+        expect_last_error(&self.errors(), needles);
     }
 
     pub fn n_states(&self) -> usize {
@@ -128,43 +126,3 @@ impl Drop for Fmu {
         fmi2FreeInstance(self.c);
     }
 }
-
-/// The state value references of `system` in state order.
-pub fn state_vrs(system: System) -> Vec<u32> {
-    match system {
-        System::Alpha => vec![VR_Q_T, VR_V_T, VR_Z, VR_E_INT],
-        System::Beta => vec![VR_Q_T, VR_Q_B, VR_V_T, VR_V_B, VR_Z, VR_E_INT],
-    }
-}
-
-pub fn derivative_vrs(system: System) -> Vec<u32> {
-    match system {
-        System::Alpha => vec![VR_DER_Q_T, VR_DER_V_T, VR_DER_Z, VR_DER_E_INT],
-        System::Beta => vec![
-            VR_DER_Q_T,
-            VR_DER_Q_B,
-            VR_DER_V_T,
-            VR_DER_V_B,
-            VR_DER_Z,
-            VR_DER_E_INT,
-        ],
-    }
-}
-
-/// The non-state outputs of `system` in OutputVar order.
-pub fn output_vrs(system: System) -> Vec<u32> {
-    let all = [
-        VR_R_REF,
-        VR_E,
-        VR_E_DOT,
-        VR_E_B,
-        VR_F_FRICTION,
-        VR_F_FI,
-        VR_F_CONTROL,
-    ];
-    all.into_iter()
-        .filter(|&vr| system == System::Beta || (vr != VR_E_B && vr != VR_F_FI))
-        .collect()
-}
-
-pub const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];

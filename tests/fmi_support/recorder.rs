@@ -1,9 +1,8 @@
 //! A logger that records messages, for the Rust tests and benchmarks that import the C interface.
 
-use std::ffi::CStr;
 use std::ptr;
-use std::sync::Mutex;
 
+use super::common::{text, Records};
 use motion_stage::fmi2::types::*;
 
 /// One log call as the importer saw it.
@@ -23,15 +22,7 @@ pub struct LogRecord {
 /// Collects log calls; its address is the componentEnvironment of [`LogRecorder::callbacks`].
 #[derive(Debug, Default)]
 pub struct LogRecorder {
-    records: Mutex<Vec<LogRecord>>,
-}
-
-fn text(p: fmi2String) -> String {
-    if p.is_null() {
-        return String::new();
-    }
-    // SAFETY: the FMU passes NUL-terminated strings.
-    unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    records: Records<LogRecord>,
 }
 
 extern "C" fn record(
@@ -55,9 +46,7 @@ extern "C" fn record(
         message: raw.replace("%%", "%"),
         raw,
     };
-    if let Ok(mut r) = rec.records.lock() {
-        r.push(entry);
-    }
+    rec.records.push(entry);
 }
 
 impl LogRecorder {
@@ -82,14 +71,11 @@ impl LogRecorder {
     }
 
     pub fn take(&self) -> Vec<LogRecord> {
-        self.records
-            .lock()
-            .map(|mut r| std::mem::take(&mut *r))
-            .unwrap_or_default()
+        self.records.take()
     }
 
     pub fn records(&self) -> Vec<LogRecord> {
-        self.records.lock().map(|r| r.clone()).unwrap_or_default()
+        self.records.all()
     }
 }
 
