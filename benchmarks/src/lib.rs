@@ -238,3 +238,35 @@ pub fn slug(parts: &[&str]) -> String {
 pub fn fmt_g(x: f64) -> String {
     format!("{x:e}")
 }
+
+/// An FMU's shared library and its functions, for the benchmarks that call the C interface.
+pub mod dl {
+    use std::ffi::{c_void, CString};
+    use std::path::Path;
+
+    /// A handle of `dlopen`.
+    pub type Library = *mut c_void;
+
+    /// Loads `so`; it stays loaded for the process lifetime.
+    pub fn open(so: &Path) -> Library {
+        let path = CString::new(so.to_string_lossy().as_bytes()).expect("path without NUL");
+        // SAFETY: dlopen of an FMU's shared library.
+        let h = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
+        assert!(!h.is_null(), "dlopen {} failed", so.display());
+        h
+    }
+
+    /// The function `name` of `lib` as the function pointer type `F`.
+    ///
+    /// # Safety
+    /// The symbol must be a function with the signature `F`.
+    pub unsafe fn sym<F: Copy>(lib: Library, name: &str) -> F {
+        let c = CString::new(name).expect("symbol name");
+        // SAFETY: looking up an exported function by name in a loaded library.
+        let p = unsafe { libc::dlsym(lib, c.as_ptr()) };
+        assert!(!p.is_null(), "missing symbol {name}");
+        assert_eq!(std::mem::size_of::<F>(), std::mem::size_of::<*mut c_void>());
+        // SAFETY: same size; the caller guarantees the signature.
+        unsafe { std::mem::transmute_copy(&p) }
+    }
+}

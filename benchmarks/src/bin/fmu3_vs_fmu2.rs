@@ -14,6 +14,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+use benchmarks::dl::{open, sym};
 use benchmarks::{load_config, median, out_dir, root, Scenario};
 use motion_stage::instance::model_description::{guid, instantiation_token, model_identifier};
 use motion_stage::instance::variables::{self, VR_REL_TOL};
@@ -102,28 +103,6 @@ struct Fmi3 {
     do_step: extern "C" fn(Handle, f64, f64, u8, *mut u8, *mut u8, *mut u8, *mut f64) -> Status,
 }
 
-/// A symbol of `lib` as the function pointer type `F`.
-///
-/// # Safety
-/// The symbol must be a function with the signature `F`.
-unsafe fn sym<F: Copy>(lib: Handle, name: &str) -> F {
-    let c = CString::new(name).expect("symbol name");
-    // SAFETY: looking up an exported function by name in a loaded library.
-    let p = unsafe { libc::dlsym(lib, c.as_ptr()) };
-    assert!(!p.is_null(), "missing symbol {name}");
-    assert_eq!(std::mem::size_of::<F>(), std::mem::size_of::<*mut c_void>());
-    // SAFETY: same size; the caller guarantees the signature.
-    unsafe { std::mem::transmute_copy(&p) }
-}
-
-fn open(so: &Path) -> Handle {
-    let path = CString::new(so.to_string_lossy().as_bytes()).expect("path without NUL");
-    // SAFETY: dlopen of an FMU's shared library; it stays loaded for the process lifetime.
-    let h = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-    assert!(!h.is_null(), "dlopen {} failed", so.display());
-    h
-}
-
 /// The binary `entry` of the FMU `fmu`, extracted under `dir`.
 fn extract(fmu: &Path, entry: &str, dir: &Path) -> PathBuf {
     let status = Command::new("python3")
@@ -174,15 +153,41 @@ fn state_vrs(sys: System) -> Vec<u32> {
     }
 }
 
+/// What a run of scenario `s` sets and reads, the same through both versions.
+struct Run {
+    sys: System,
+    /// The parameters and `rel_tol`, with their values.
+    vrs: Vec<u32>,
+    vals: Vec<f64>,
+    states: Vec<u32>,
+    /// The final states.
+    x: Vec<f64>,
+    /// The number of steps of `h`.
+    n: usize,
+    name: CString,
+}
+
+impl Run {
+    fn new(s: &Scenario, rtol: f64, h: f64) -> Self {
+        let sys = system_of(s);
+        let (vrs, vals) = settings(s, rtol);
+        let states = state_vrs(sys);
+        Run {
+            sys,
+            vrs,
+            vals,
+            x: vec![0.0; states.len()],
+            states,
+            n: (s.t_end / h).round() as usize,
+            name: CString::new("b").unwrap(),
+        }
+    }
+}
+
 /// One run through FMI 2.0: its time in seconds and the final states.
 fn run2(api: &Fmi2, s: &Scenario, rtol: f64, h: f64) -> (f64, Vec<f64>) {
-    let sys = system_of(s);
-    let (vrs, vals) = settings(s, rtol);
-    let states = state_vrs(sys);
-    let mut x = vec![0.0; states.len()];
-    let n = (s.t_end / h).round() as usize;
-    let name = CString::new("b").unwrap();
-    let g = CString::new(guid(sys)).unwrap();
+    let mut r = Run::new(s, rtol, h);
+    let g = CString::new(guid(r.sys)).unwrap();
     let cb = Callbacks2 {
         logger: logger2,
         allocate: None,
@@ -191,36 +196,34 @@ fn run2(api: &Fmi2, s: &Scenario, rtol: f64, h: f64) -> (f64, Vec<f64>) {
         env: std::ptr::null_mut(),
     };
     let t0 = Instant::now();
-    let c = (api.instantiate)(name.as_ptr(), 1, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
+    let c = (api.instantiate)(r.name.as_ptr(), 1, g.as_ptr(), std::ptr::null(), &cb, 0, 0);
     assert!(!c.is_null());
     assert_eq!((api.setup)(c, 0, 0.0, 0.0, 0, 0.0), 0);
-    assert_eq!((api.set_real)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr()), 0);
+    assert_eq!(
+        (api.set_real)(c, r.vrs.as_ptr(), r.vrs.len(), r.vals.as_ptr()),
+        0
+    );
     assert_eq!((api.enter_init)(c), 0);
     assert_eq!((api.exit_init)(c), 0);
-    for k in 0..n {
+    for k in 0..r.n {
         assert_eq!((api.do_step)(c, k as f64 * h, h, 1), 0);
         assert_eq!(
-            (api.get_real)(c, states.as_ptr(), states.len(), x.as_mut_ptr()),
+            (api.get_real)(c, r.states.as_ptr(), r.states.len(), r.x.as_mut_ptr()),
             0
         );
     }
     (api.free)(c);
-    (t0.elapsed().as_secs_f64(), x)
+    (t0.elapsed().as_secs_f64(), r.x)
 }
 
 /// The same run through FMI 3.0.
 fn run3(api: &Fmi3, s: &Scenario, rtol: f64, h: f64) -> (f64, Vec<f64>) {
-    let sys = system_of(s);
-    let (vrs, vals) = settings(s, rtol);
-    let states = state_vrs(sys);
-    let mut x = vec![0.0; states.len()];
-    let n = (s.t_end / h).round() as usize;
-    let name = CString::new("b").unwrap();
-    let token = CString::new(instantiation_token(sys)).unwrap();
+    let mut r = Run::new(s, rtol, h);
+    let token = CString::new(instantiation_token(r.sys)).unwrap();
     let (mut ev, mut term, mut early, mut last) = (0u8, 0u8, 0u8, 0.0);
     let t0 = Instant::now();
     let c = (api.instantiate)(
-        name.as_ptr(),
+        r.name.as_ptr(),
         token.as_ptr(),
         std::ptr::null(),
         0,
@@ -235,12 +238,18 @@ fn run3(api: &Fmi3, s: &Scenario, rtol: f64, h: f64) -> (f64, Vec<f64>) {
     );
     assert!(!c.is_null());
     assert_eq!(
-        (api.set_f64)(c, vrs.as_ptr(), vrs.len(), vals.as_ptr(), vals.len()),
+        (api.set_f64)(
+            c,
+            r.vrs.as_ptr(),
+            r.vrs.len(),
+            r.vals.as_ptr(),
+            r.vals.len()
+        ),
         0
     );
     assert_eq!((api.enter_init)(c, 0, 0.0, 0.0, 0, 0.0), 0);
     assert_eq!((api.exit_init)(c), 0);
-    for k in 0..n {
+    for k in 0..r.n {
         let st = (api.do_step)(
             c,
             k as f64 * h,
@@ -255,16 +264,16 @@ fn run3(api: &Fmi3, s: &Scenario, rtol: f64, h: f64) -> (f64, Vec<f64>) {
         assert_eq!(
             (api.get_f64)(
                 c,
-                states.as_ptr(),
-                states.len(),
-                x.as_mut_ptr(),
-                states.len()
+                r.states.as_ptr(),
+                r.states.len(),
+                r.x.as_mut_ptr(),
+                r.states.len()
             ),
             0
         );
     }
     (api.free)(c);
-    (t0.elapsed().as_secs_f64(), x)
+    (t0.elapsed().as_secs_f64(), r.x)
 }
 
 fn main() {

@@ -22,8 +22,8 @@ use std::collections::HashMap;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 
+use benchmarks::{dl, time_pairs, write_results, Record, Scenario};
 use benchmarks::{fmt_g, load_config, median, min_reps, out_dir, run_grid, save_traj, slug};
-use benchmarks::{time_pairs, write_results, Record, Scenario};
 use motion_stage::model::stage::{Stage, StageModel};
 use motion_stage::solver::{Method, Settings};
 
@@ -92,41 +92,21 @@ struct Api {
     terminate: extern "C" fn(Component) -> Status,
 }
 
-/// A symbol address as the function pointer type `F`.
-///
-/// # Safety
-/// `p` must be a function with the signature `F`.
-unsafe fn cast<F: Copy>(p: *mut c_void) -> F {
-    assert_eq!(std::mem::size_of::<F>(), std::mem::size_of::<*mut c_void>());
-    // SAFETY: same size; the caller guarantees the signature.
-    unsafe { std::mem::transmute_copy(&p) }
-}
-
 fn load(so: &Path) -> Api {
-    let path = CString::new(so.to_string_lossy().as_bytes()).expect("path without NUL");
-    // SAFETY: dlopen of the FMU's shared library; it stays loaded for the process lifetime.
-    let h = unsafe { libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL) };
-    assert!(!h.is_null(), "dlopen {} failed", so.display());
-    let sym = |name: &str| -> *mut c_void {
-        let c = CString::new(name).expect("symbol name");
-        // SAFETY: looking up an exported FMI function by name.
-        let p = unsafe { libc::dlsym(h, c.as_ptr()) };
-        assert!(!p.is_null(), "missing symbol {name}");
-        p
-    };
+    let h = dl::open(so);
     // SAFETY: each symbol is the FMI 2.0 function of that name with the standard signature.
     unsafe {
         Api {
-            instantiate: cast(sym("fmi2Instantiate")),
-            free_instance: cast(sym("fmi2FreeInstance")),
-            setup_experiment: cast(sym("fmi2SetupExperiment")),
-            enter_init: cast(sym("fmi2EnterInitializationMode")),
-            exit_init: cast(sym("fmi2ExitInitializationMode")),
-            set_real: cast(sym("fmi2SetReal")),
-            set_boolean: cast(sym("fmi2SetBoolean")),
-            get_real: cast(sym("fmi2GetReal")),
-            do_step: cast(sym("fmi2DoStep")),
-            terminate: cast(sym("fmi2Terminate")),
+            instantiate: dl::sym(h, "fmi2Instantiate"),
+            free_instance: dl::sym(h, "fmi2FreeInstance"),
+            setup_experiment: dl::sym(h, "fmi2SetupExperiment"),
+            enter_init: dl::sym(h, "fmi2EnterInitializationMode"),
+            exit_init: dl::sym(h, "fmi2ExitInitializationMode"),
+            set_real: dl::sym(h, "fmi2SetReal"),
+            set_boolean: dl::sym(h, "fmi2SetBoolean"),
+            get_real: dl::sym(h, "fmi2GetReal"),
+            do_step: dl::sym(h, "fmi2DoStep"),
+            terminate: dl::sym(h, "fmi2Terminate"),
         }
     }
 }
