@@ -5,7 +5,8 @@
 #   bash scripts/platforms.sh                 install, then cargo run --release -p fmu-build -- --all-platforms
 #   bash scripts/platforms.sh --install-only  install only
 #   bash scripts/platforms.sh --with-wine     also install what tests/python/test_platforms.py runs
-#                                             (Wine, binutils for the export checks)
+#                                             (Wine; qemu-user and ARM64 glibc for the FMI 3.0
+#                                             aarch64-linux binary; binutils for the export checks)
 #
 # apt (Debian): rustc-web, cargo-web, rust-web-src (Rust with its standard library's source, for
 # -Zbuild-std), gcc-mingw-w64-x86-64 (Windows linker), llvm (llvm-lipo, llvm-nm, llvm-objdump,
@@ -26,7 +27,7 @@ for a in "$@"; do
 done
 
 packages=(rustc-web cargo-web rust-web-src gcc-mingw-w64-x86-64 llvm lld-16)
-if [[ $wine == 1 ]]; then packages+=(wine64 binutils); fi
+if [[ $wine == 1 ]]; then packages+=(wine64 qemu-user libc6-arm64-cross binutils); fi
 missing=()
 for p in "${packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")

@@ -75,6 +75,9 @@ pub fn check_binary_of(
     let f = functions;
     match platform {
         Platform::Linux64 => check_single(data, BinaryFormat::Elf, Architecture::X86_64, what, f),
+        Platform::LinuxAarch64 => {
+            check_single(data, BinaryFormat::Elf, Architecture::Aarch64, what, f)
+        }
         Platform::Win64 => check_single(data, BinaryFormat::Pe, Architecture::X86_64, what, f),
         Platform::Darwin64 => check_universal(data, what, f),
     }
@@ -82,32 +85,49 @@ pub fn check_binary_of(
 
 /// A universal Mach-O with exactly an x86_64 and an arm64 slice, each checked on its own.
 fn check_universal(data: &[u8], what: &str, functions: &[&str]) -> Result<(), String> {
-    let fat = MachOFatFile32::parse(data)
-        .map_err(|e| format!("{what}: not a universal (fat) Mach-O library: {e}"))?;
-    let mut arches: Vec<Architecture> = Vec::new();
-    for arch in fat.arches() {
-        let slice = arch
-            .data(data)
-            .map_err(|e| format!("{what}: unreadable slice: {e}"))?;
-        let a = arch.architecture();
-        check_single(
-            slice,
-            BinaryFormat::MachO,
-            a,
-            &format!("{what} ({a:?} slice)"),
-            functions,
-        )?;
-        if a == Architecture::Aarch64 {
-            check_code_signature(slice, &format!("{what} (arm64 slice)"))?;
-        }
-        arches.push(a);
+    let slices = macho_slices(data, what)?;
+    for (a, slice) in &slices {
+        check_macho_slice(slice, *a, &format!("{what} ({a:?} slice)"), functions)?;
     }
+    let mut arches: Vec<Architecture> = slices.iter().map(|(a, _)| *a).collect();
     arches.sort_by_key(|a| format!("{a:?}"));
     let want = [Architecture::Aarch64, Architecture::X86_64];
     if arches != want {
         return Err(format!(
             "{what}: slices {arches:?}, expected exactly {want:?}"
         ));
+    }
+    Ok(())
+}
+
+/// The slices of a universal (fat) Mach-O library, with their architectures.
+pub fn macho_slices<'a>(
+    data: &'a [u8],
+    what: &str,
+) -> Result<Vec<(Architecture, &'a [u8])>, String> {
+    let fat = MachOFatFile32::parse(data)
+        .map_err(|e| format!("{what}: not a universal (fat) Mach-O library: {e}"))?;
+    fat.arches()
+        .iter()
+        .map(|arch| {
+            let slice = arch
+                .data(data)
+                .map_err(|e| format!("{what}: unreadable slice: {e}"))?;
+            Ok((arch.architecture(), slice))
+        })
+        .collect()
+}
+
+/// One thin Mach-O library of architecture `arch`; an arm64 one must carry a valid signature.
+pub fn check_macho_slice(
+    data: &[u8],
+    arch: Architecture,
+    what: &str,
+    functions: &[&str],
+) -> Result<(), String> {
+    check_single(data, BinaryFormat::MachO, arch, what, functions)?;
+    if arch == Architecture::Aarch64 {
+        check_code_signature(data, what)?;
     }
     Ok(())
 }

@@ -170,14 +170,12 @@ pub fn figures_html(beta: bool) -> String {
 }
 
 /// The Platforms section: the binaries this FMU carries.
-pub fn platforms_html(platforms: &[crate::platforms::Platform]) -> String {
+pub fn platforms_html(folders: &[(&str, &str)]) -> String {
     let mut rows = String::new();
-    for p in platforms {
+    for (folder, runs_on) in folders {
         let _ = writeln!(
             rows,
-            "<tr><td><code>binaries/{}</code></td><td>{}</td></tr>",
-            p.folder(),
-            p.description()
+            "<tr><td><code>binaries/{folder}</code></td><td>{runs_on}</td></tr>"
         );
     }
     format!(

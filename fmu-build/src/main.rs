@@ -5,8 +5,10 @@
 //! archive and of each binary in it.
 //!
 //! `fmu-build` packs the native platform's binary; `fmu-build --all-platforms` packs linux64,
-//! win64 and darwin64 (see `platforms.rs`) into the FMI 2.0 FMUs (the FMI 3.0 ones carry the
-//! native binary only); `--out-dir DIR` writes the FMUs elsewhere (FMI 3.0 in `DIR/fmi3`);
+//! win64 and darwin64 (see `platforms.rs`) into the FMI 2.0 FMUs and the same platforms'
+//! FMI 3.0 libraries into x86_64-linux, x86_64-windows, x86_64-darwin and aarch64-darwin, with
+//! aarch64-linux besides;
+//! `--out-dir DIR` writes the FMUs elsewhere (FMI 3.0 in `DIR/fmi3`);
 //! `--check-binary PLATFORM FILE` only checks one binary.
 
 mod binary_check;
@@ -25,7 +27,10 @@ use motion_stage::instance::model_description::{
 };
 use motion_stage::model::System;
 
-use binary_check::{check_binary, check_binary_of, FMI2_FUNCTIONS};
+use binary_check::{
+    check_binary, check_binary_of, check_macho_slice, macho_slices, FMI2_FUNCTIONS,
+};
+use object::Architecture;
 use platforms::{Dirs, Platform};
 
 const SYSTEMS: [System; 2] = [System::Alpha, System::Beta];
@@ -60,15 +65,68 @@ impl Fmi {
         }
     }
 
-    /// The folders under `binaries/` of a platform's binary (FMI 3.0 names one per
-    /// architecture: the universal macOS library goes into both).
-    fn folders(self, platform: Platform) -> Vec<&'static str> {
-        match (self, platform) {
-            (Fmi::V2, p) => vec![p.folder()],
-            (Fmi::V3, Platform::Linux64) => vec!["x86_64-linux"],
-            (Fmi::V3, Platform::Win64) => vec!["x86_64-windows"],
-            (Fmi::V3, Platform::Darwin64) => vec!["aarch64-darwin", "x86_64-darwin"],
+    /// The platforms of `--all-platforms`: FMI 3.0 adds ARM64 Linux, which FMI 2.0 has no
+    /// folder for.
+    fn platforms(self) -> Vec<Platform> {
+        let mut all = platforms::ALL.to_vec();
+        if self == Fmi::V3 {
+            all.push(Platform::LinuxAarch64);
         }
+        all
+    }
+
+    /// The binaries of this version's FMU from the built libraries: FMI 2.0 has one folder per
+    /// platform; FMI 3.0 one per architecture, so the universal macOS library is split into
+    /// its slices (each is the linked, signed file that went into it).
+    fn binaries(self, libs: &[(Platform, Vec<u8>)]) -> Result<Vec<Binary>, String> {
+        let mut out = Vec::new();
+        for (platform, data) in libs {
+            let whole = |folder, description| Binary {
+                folder,
+                description,
+                platform: *platform,
+                slice: None,
+                data: data.clone(),
+            };
+            match (self, platform) {
+                (Fmi::V2, Platform::LinuxAarch64) => {
+                    return Err("FMI 2.0 has no platform folder for ARM64 Linux".into())
+                }
+                (Fmi::V2, p) => out.push(whole(p.folder(), p.description())),
+                (Fmi::V3, Platform::LinuxAarch64) => {
+                    out.push(whole("aarch64-linux", platform.description()))
+                }
+                (Fmi::V3, Platform::Linux64) => {
+                    out.push(whole("x86_64-linux", platform.description()))
+                }
+                (Fmi::V3, Platform::Win64) => {
+                    out.push(whole("x86_64-windows", platform.description()))
+                }
+                (Fmi::V3, Platform::Darwin64) => {
+                    for (arch, slice) in macho_slices(data, "built darwin64 binary")? {
+                        let (folder, description) = match arch {
+                            Architecture::Aarch64 => (
+                                "aarch64-darwin",
+                                "macOS on Apple silicon (arm64), 11 or newer",
+                            ),
+                            Architecture::X86_64 => {
+                                ("x86_64-darwin", "macOS on Intel (x86_64), 10.12 or newer")
+                            }
+                            a => return Err(format!("darwin64 binary: unexpected slice {a:?}")),
+                        };
+                        out.push(Binary {
+                            folder,
+                            description,
+                            platform: *platform,
+                            slice: Some(arch),
+                            data: slice.to_vec(),
+                        });
+                    }
+                }
+            }
+        }
+        out.sort_by_key(|b| b.folder);
+        Ok(out)
     }
 
     /// The subfolder of `modelDescription/` and of the FMU folder.
@@ -93,47 +151,51 @@ fn target_dir(root: &Path) -> PathBuf {
         .unwrap_or_else(|| root.join("target"))
 }
 
-fn entry_names(fmi: Fmi, system: System, platform: Platform) -> Vec<String> {
-    fmi.folders(platform)
-        .into_iter()
-        .map(|folder| {
-            format!(
-                "binaries/{folder}/{}.{}",
-                model_identifier(system),
-                platform.ext()
-            )
-        })
-        .collect()
+/// One binary in an FMU: its folder under `binaries/`, what it runs on, and its bytes (a
+/// whole platform library, or one architecture's slice of the macOS one).
+struct Binary {
+    folder: &'static str,
+    description: &'static str,
+    platform: Platform,
+    slice: Option<Architecture>,
+    data: Vec<u8>,
+}
+
+impl Binary {
+    fn entry(&self, system: System) -> String {
+        format!(
+            "binaries/{}/{}.{}",
+            self.folder,
+            model_identifier(system),
+            self.platform.ext()
+        )
+    }
+
+    /// Exactly `functions` exported, and the platform's checks (binary_check).
+    fn check(&self, what: &str, functions: &[&str]) -> Result<(), String> {
+        match self.slice {
+            None => check_binary_of(self.platform, &self.data, what, functions),
+            Some(arch) => check_macho_slice(&self.data, arch, what, functions),
+        }
+    }
 }
 
 /// The documentation's platform section and, for FMI 3.0, what differs from FMI 2.0.
-fn platform_notes(fmi: Fmi, libs: &[(Platform, Vec<u8>)]) -> String {
-    let platforms: Vec<Platform> = libs.iter().map(|(p, _)| *p).collect();
+fn platform_notes(fmi: Fmi, bins: &[Binary]) -> String {
+    let rows: Vec<(&str, &str)> = bins.iter().map(|b| (b.folder, b.description)).collect();
+    let platforms = docs_assets::platforms_html(&rows);
     match fmi {
-        Fmi::V2 => docs_assets::platforms_html(&platforms),
-        Fmi::V3 => {
-            let mut rows = String::new();
-            for p in &platforms {
-                for folder in fmi.folders(*p) {
-                    rows += &format!(
-                        "<tr><td><code>binaries/{folder}</code></td><td>{}</td></tr>\n",
-                        p.description()
-                    );
-                }
-            }
-            format!(
-                "<h2 id=\"fmi3\">FMI 3.0</h2>\n<p>This is the FMI 3.0 form of the FMU, from the \
-                 same core and variable table as the FMI 2.0 one: the Reals are Float64, the \
-                 enumerations Int64 (<code>fmi3GetInt64</code> / <code>fmi3SetInt64</code>), the \
-                 Integer forms of the options Int32; the independent variable <code>time</code> \
-                 has value reference 0. Co-Simulation has no Event Mode and no intermediate \
-                 update (inputs are held over a communication step); fmi3DoStep never returns \
-                 early. Directional and adjoint derivatives come from the analytic Jacobian. \
-                 No clocks, no Scheduled Execution, no structural parameters.</p>\n\
-                 <h2 id=\"platforms\">Platforms</h2>\n<p>Binaries in this FMU:</p>\n<table>\n\
-                 <tr><th>folder</th><th>runs on</th></tr>\n{rows}</table>\n"
-            )
-        }
+        Fmi::V2 => platforms,
+        Fmi::V3 => format!(
+            "<h2 id=\"fmi3\">FMI 3.0</h2>\n<p>This is the FMI 3.0 form of the FMU, from the \
+             same core and variable table as the FMI 2.0 one: the Reals are Float64, the \
+             enumerations Int64 (<code>fmi3GetInt64</code> / <code>fmi3SetInt64</code>), the \
+             Integer forms of the options Int32; the independent variable <code>time</code> \
+             has value reference 0. Co-Simulation has no Event Mode and no intermediate \
+             update (inputs are held over a communication step); fmi3DoStep never returns \
+             early. Directional and adjoint derivatives come from the analytic Jacobian. \
+             No clocks, no Scheduled Execution, no structural parameters.</p>\n{platforms}"
+        ),
     }
 }
 
@@ -144,11 +206,11 @@ fn write_fmu(
     fmi: Fmi,
     system: System,
     xml: &str,
-    libs: &[(Platform, Vec<u8>)],
+    bins: &[Binary],
 ) -> Result<(), String> {
     let tmp = out.with_extension("fmu.part");
-    let result = write_zip(&tmp, fmi, system, xml, libs)
-        .and_then(|_| check_fmu(&tmp, fmi, system, xml, libs))
+    let result = write_zip(&tmp, fmi, system, xml, bins)
+        .and_then(|_| check_fmu(&tmp, fmi, system, xml, bins))
         .and_then(|_| {
             fs::rename(&tmp, out)
                 .map_err(|e| format!("cannot rename {} to {}: {e}", tmp.display(), out.display()))
@@ -164,7 +226,7 @@ fn write_zip(
     fmi: Fmi,
     system: System,
     xml: &str,
-    libs: &[(Platform, Vec<u8>)],
+    bins: &[Binary],
 ) -> Result<(), String> {
     let file =
         fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
@@ -172,7 +234,7 @@ fn write_zip(
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .compression_level(Some(9));
-    let figures = docs_assets::figures_html(system == System::Beta) + &platform_notes(fmi, libs);
+    let figures = docs_assets::figures_html(system == System::Beta) + &platform_notes(fmi, bins);
     let html = match fmi {
         Fmi::V2 => index_html(system, &figures),
         Fmi::V3 => {
@@ -180,10 +242,8 @@ fn write_zip(
         }
     };
     let mut entries: Vec<(String, &[u8])> = vec![("modelDescription.xml".into(), xml.as_bytes())];
-    for (platform, lib) in libs {
-        for name in entry_names(fmi, system, *platform) {
-            entries.push((name, lib));
-        }
+    for b in bins {
+        entries.push((b.entry(system), &b.data));
     }
     entries.push(("documentation/index.html".into(), html.as_bytes()));
     for (name, data) in entries {
@@ -204,7 +264,7 @@ fn check_fmu(
     fmi: Fmi,
     system: System,
     xml: &str,
-    libs: &[(Platform, Vec<u8>)],
+    bins: &[Binary],
 ) -> Result<(), String> {
     let id = model_identifier(system);
     let file = fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
@@ -216,7 +276,7 @@ fn check_fmu(
         "documentation/index.html".to_string(),
         "modelDescription.xml".to_string(),
     ];
-    expected.extend(libs.iter().flat_map(|(p, _)| entry_names(fmi, system, *p)));
+    expected.extend(bins.iter().map(|b| b.entry(system)));
     expected.sort();
     if names != expected {
         return Err(format!(
@@ -243,22 +303,20 @@ fn check_fmu(
     if !text.contains(&format!("modelIdentifier=\"{id}\"")) {
         return Err(format!("{}: modelIdentifier {id} missing", path.display()));
     }
-    for (platform, lib) in libs {
-        for name in entry_names(fmi, system, *platform) {
-            let mut data = Vec::new();
-            zip.by_name(&name)
-                .map_err(|e| e.to_string())?
-                .read_to_end(&mut data)
-                .map_err(|e| format!("{}: cannot read {name}: {e}", path.display()))?;
-            if &data != lib {
-                return Err(format!(
-                    "{}: {name} differs from the built one",
-                    path.display()
-                ));
-            }
-            let what = format!("{}: {name}", path.display());
-            check_binary_of(*platform, &data, &what, fmi.functions())?;
+    for b in bins {
+        let name = b.entry(system);
+        let mut data = Vec::new();
+        zip.by_name(&name)
+            .map_err(|e| e.to_string())?
+            .read_to_end(&mut data)
+            .map_err(|e| format!("{}: cannot read {name}: {e}", path.display()))?;
+        if data != b.data {
+            return Err(format!(
+                "{}: {name} differs from the built one",
+                path.display()
+            ));
         }
+        b.check(&format!("{}: {name}", path.display()), fmi.functions())?;
     }
     Ok(())
 }
@@ -337,35 +395,31 @@ fn run() -> Result<(), String> {
         target: target_dir(&root),
         root,
     };
-    // Every binary is built and checked before the first FMU is written.
-    let libs = if args.all_platforms {
-        platforms::build_all(&dirs)?
-    } else {
-        vec![platforms::build_native(&dirs, Fmi::V2.feature())?]
-    };
-    for (platform, lib) in &libs {
-        check_binary(
-            *platform,
-            lib,
-            &format!("built {} binary", platform.folder()),
-        )?;
-    }
-    let libs3 = vec![platforms::build_native(&dirs, Fmi::V3.feature())?];
-    for (platform, lib) in &libs3 {
-        let what = format!("built FMI 3.0 {} binary", platform.folder());
-        check_binary_of(*platform, lib, &what, Fmi::V3.functions())?;
+    // Every binary of both versions is built and checked before the first FMU is written.
+    let mut versions = Vec::new();
+    for fmi in [Fmi::V2, Fmi::V3] {
+        let libs = if args.all_platforms {
+            platforms::build_all(&dirs, fmi.feature(), &fmi.platforms())?
+        } else {
+            vec![platforms::build_native(&dirs, fmi.feature())?]
+        };
+        let bins = fmi.binaries(&libs)?;
+        for b in &bins {
+            b.check(&format!("built {} binary", b.folder), fmi.functions())?;
+        }
+        versions.push((fmi, bins));
     }
     let fmu_root = args.out_dir.unwrap_or_else(|| dirs.target.join("fmu"));
-    for (fmi, libs) in [(Fmi::V2, &libs), (Fmi::V3, &libs3)] {
+    for (fmi, bins) in &versions {
         let fmu_dir = fmu_root.join(fmi.subdir());
         fs::create_dir_all(&fmu_dir)
             .map_err(|e| format!("cannot create {}: {e}", fmu_dir.display()))?;
         for system in SYSTEMS {
             let xml = fmi.xml(system);
             let out = fmu_dir.join(format!("{}.fmu", model_identifier(system)));
-            write_fmu(&out, fmi, system, &xml, libs)?;
+            write_fmu(&out, *fmi, system, &xml, bins)?;
             let size = fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-            let folders: Vec<&str> = libs.iter().flat_map(|(p, _)| fmi.folders(*p)).collect();
+            let folders: Vec<&str> = bins.iter().map(|b| b.folder).collect();
             println!(
                 "wrote {} ({}, {:.2} MB)",
                 out.display(),
@@ -397,8 +451,10 @@ mod tests {
         d.join(name)
     }
 
-    fn fake(platforms: &[Platform]) -> Vec<(Platform, Vec<u8>)> {
-        platforms.iter().map(|p| (*p, b"lib".to_vec())).collect()
+    fn fake(platforms: &[Platform]) -> Vec<Binary> {
+        let libs: Vec<(Platform, Vec<u8>)> =
+            platforms.iter().map(|p| (*p, b"lib".to_vec())).collect();
+        Fmi::V2.binaries(&libs).unwrap()
     }
 
     #[test]
@@ -460,6 +516,29 @@ mod tests {
                 "modelDescription.xml"
             ]
         );
+    }
+
+    #[test]
+    fn fmi3_binaries_go_into_its_platform_tuples() {
+        let libs = vec![
+            (Platform::Win64, b"dll".to_vec()),
+            (Platform::Linux64, b"so".to_vec()),
+        ];
+        let bins = Fmi::V3.binaries(&libs).unwrap();
+        let entries: Vec<String> = bins.iter().map(|b| b.entry(System::Beta)).collect();
+        assert_eq!(
+            entries,
+            [
+                "binaries/x86_64-linux/MotionStageBeta.so",
+                "binaries/x86_64-windows/MotionStageBeta.dll"
+            ]
+        );
+        // The macOS library is split into its slices: it must be a universal one.
+        let e = Fmi::V3
+            .binaries(&[(Platform::Darwin64, b"dylib".to_vec())])
+            .err()
+            .unwrap();
+        assert!(e.contains("universal"), "{e}");
     }
 
     #[test]

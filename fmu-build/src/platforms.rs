@@ -23,23 +23,28 @@ pub enum Platform {
     Linux64,
     Win64,
     Darwin64,
+    /// ARM64 Linux: FMI 3.0 only (FMI 2.0 names no folder for it).
+    LinuxAarch64,
 }
 
+/// The desktop platforms, the ones with an FMI 2.0 folder.
 pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Darwin64];
 
 impl Platform {
-    /// The folder under `binaries/` (FMI 2.0 standard, section 2.3).
+    /// The folder under `binaries/` (FMI 2.0 standard, section 2.3; ARM64 Linux has only FMI
+    /// 3.0's platform tuple).
     pub fn folder(self) -> &'static str {
         match self {
             Platform::Linux64 => "linux64",
             Platform::Win64 => "win64",
             Platform::Darwin64 => "darwin64",
+            Platform::LinuxAarch64 => "aarch64-linux",
         }
     }
 
     pub fn ext(self) -> &'static str {
         match self {
-            Platform::Linux64 => "so",
+            Platform::Linux64 | Platform::LinuxAarch64 => "so",
             Platform::Win64 => "dll",
             Platform::Darwin64 => "dylib",
         }
@@ -49,6 +54,7 @@ impl Platform {
     pub fn description(self) -> &'static str {
         match self {
             Platform::Linux64 => "x86_64 Linux, glibc 2.17 or newer",
+            Platform::LinuxAarch64 => "ARM64 (aarch64) Linux, glibc 2.17 or newer",
             Platform::Win64 => "x86_64 Windows 10 or newer",
             Platform::Darwin64 => {
                 "macOS, one universal library: x86_64 (10.12 or newer) and arm64 (11 or newer)"
@@ -58,7 +64,7 @@ impl Platform {
 
     fn lib_name(self) -> &'static str {
         match self {
-            Platform::Linux64 => "libmotion_stage.so",
+            Platform::Linux64 | Platform::LinuxAarch64 => "libmotion_stage.so",
             Platform::Win64 => "motion_stage.dll",
             Platform::Darwin64 => "libmotion_stage.dylib",
         }
@@ -68,6 +74,7 @@ impl Platform {
     pub fn native() -> Result<Platform, String> {
         match (std::env::consts::OS, std::env::consts::ARCH) {
             ("linux", "x86_64") => Ok(Platform::Linux64),
+            ("linux", "aarch64") => Ok(Platform::LinuxAarch64),
             ("macos", _) => Ok(Platform::Darwin64),
             ("windows", "x86_64") => Ok(Platform::Win64),
             (os, arch) => Err(format!("no FMI 2.0 platform name for {os}/{arch}")),
@@ -321,13 +328,22 @@ fn symlink(_: &Path, _: &Path) -> Result<(), String> {
     Err("--all-platforms runs on a Linux machine".into())
 }
 
-/// Each platform has its own target directory, so that the three builds run side by side.
+/// Each platform has its own target directory, so that the three builds run side by side; the
+/// FMI 2.0 and FMI 3.0 libraries of a platform are built one after the other in the same one and
+/// share every dependency.
 fn cross_dir(dirs: &Dirs, platform: Platform) -> PathBuf {
     dirs.target.join("cross").join(platform.folder())
 }
 
 /// A cargo command of the cross toolchain for `target`.
-fn cross_cargo(tools: &Tools, dirs: &Dirs, platform: Platform, zig: bool, target: &str) -> Command {
+fn cross_cargo(
+    tools: &Tools,
+    dirs: &Dirs,
+    feature: &str,
+    platform: Platform,
+    zig: bool,
+    target: &str,
+) -> Command {
     // `rustc --crate-type cdylib`: built as `cdylib` alone, the library gets the release
     // profile's LTO (with `rlib` beside it, cargo passes none); one target per command then.
     let mut cmd = if zig {
@@ -345,9 +361,9 @@ fn cross_cargo(tools: &Tools, dirs: &Dirs, platform: Platform, zig: bool, target
         .env_remove("RUSTUP_TOOLCHAIN")
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
-        // The FMI 2.0 binaries: only that interface's exports.
+        // Only the C interface of `feature` (fmi2 or fmi3) is exported.
         .args(["--release", "--lib", "-p", "motion-stage"])
-        .args(["--no-default-features", "--features", "fmi2"])
+        .args(["--no-default-features", "--features", feature])
         .args(["--crate-type", "cdylib", "--target", target]);
     cmd
 }
@@ -381,66 +397,115 @@ fn run_all(cmds: Vec<(Command, String)>) -> Result<(), String> {
     results.into_iter().collect()
 }
 
-/// Builds the three platforms' binaries; any failure stops before an FMU is written.
-pub fn build_all(dirs: &Dirs) -> Result<Vec<(Platform, Vec<u8>)>, String> {
+/// Builds the binaries of `platforms` with the C interface of `feature`; any failure stops
+/// before an FMU is written.
+pub fn build_all(
+    dirs: &Dirs,
+    feature: &str,
+    platforms: &[Platform],
+) -> Result<Vec<(Platform, Vec<u8>)>, String> {
     let tools = find_tools(dirs)?;
-    let build_std = "-Zbuild-std=std,panic_unwind";
-
-    // Linux: the prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
-    let linux = "x86_64-unknown-linux-gnu.2.17";
-    let linux_cmd = cross_cargo(&tools, dirs, Platform::Linux64, true, linux);
-
-    let win = "x86_64-pc-windows-gnu";
-    let mut win_cmd = cross_cargo(&tools, dirs, Platform::Win64, false, win);
-    win_cmd.arg(build_std).env(
-        "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
-        &tools.mingw_gcc,
-    );
-
-    // macOS: ld64.lld with rustc's arguments for Apple's ld64 (linker flavor ld64.lld), the
-    // SDK stub as SDKROOT; the install name carries no build folder.
-    let apple = ["x86_64-apple-darwin", "aarch64-apple-darwin"];
-    let sdk = macos_sdk::write(
-        &dirs.target.join("cross").join("MacOSX.sdk"),
-        &tools.libsystem_tbd,
-    )?;
-    let apple_flags = format!(
-        "-C linker-flavor=ld64.lld -C link-arg=-install_name -C link-arg=@rpath/{}",
-        Platform::Darwin64.lib_name()
-    );
-    let mut cmds = vec![
-        (linux_cmd, format!("cargo zigbuild rustc --target {linux}")),
-        (win_cmd, format!("cargo rustc {build_std} --target {win}")),
-    ];
-    for t in apple {
-        let var = t.to_uppercase().replace('-', "_");
-        let mut c = cross_cargo(&tools, dirs, Platform::Darwin64, false, t);
-        c.arg(build_std)
-            .env("SDKROOT", &sdk)
-            .env(format!("CARGO_TARGET_{var}_LINKER"), &tools.ld64_lld)
-            .env(format!("CARGO_TARGET_{var}_RUSTFLAGS"), &apple_flags);
-        cmds.push((c, format!("cargo rustc {build_std} --target {t}")));
+    let mut cmds = Vec::new();
+    for p in platforms {
+        cmds.extend(build_commands(&tools, dirs, feature, *p)?);
     }
     // Side by side (the two macOS slices share a target folder and take turns).
     run_all(cmds)?;
-    let linux_lib = read(&cross_lib(dirs, linux, Platform::Linux64))?;
-    let win_lib = read(&cross_lib(dirs, win, Platform::Win64))?;
-    let slices: Vec<PathBuf> = apple
+    platforms
         .iter()
-        .map(|t| cross_lib(dirs, t, Platform::Darwin64))
+        .map(|p| Ok((*p, built_library(&tools, dirs, *p)?)))
+        .collect()
+}
+
+/// The target triples of a platform's binary: one, or one per macOS slice. The Linux ones carry
+/// cargo-zigbuild's glibc version suffix.
+fn targets(platform: Platform) -> &'static [&'static str] {
+    match platform {
+        Platform::Linux64 => &["x86_64-unknown-linux-gnu.2.17"],
+        Platform::LinuxAarch64 => &["aarch64-unknown-linux-gnu.2.17"],
+        Platform::Win64 => &["x86_64-pc-windows-gnu"],
+        Platform::Darwin64 => &["x86_64-apple-darwin", "aarch64-apple-darwin"],
+    }
+}
+
+/// The cargo commands that build a platform's binary, each with its description.
+fn build_commands(
+    tools: &Tools,
+    dirs: &Dirs,
+    feature: &str,
+    platform: Platform,
+) -> Result<Vec<(Command, String)>, String> {
+    let build_std = "-Zbuild-std=std,panic_unwind";
+    let mut cmds = Vec::new();
+    for &t in targets(platform) {
+        let cmd = match platform {
+            // The prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
+            Platform::Linux64 => cross_cargo(tools, dirs, feature, platform, true, t),
+            // No prebuilt std for ARM here: built from source, linked by zig as for x86_64.
+            Platform::LinuxAarch64 => {
+                let mut c = cross_cargo(tools, dirs, feature, platform, true, t);
+                c.arg(build_std);
+                c
+            }
+            Platform::Win64 => {
+                let mut c = cross_cargo(tools, dirs, feature, platform, false, t);
+                c.arg(build_std).env(
+                    "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
+                    &tools.mingw_gcc,
+                );
+                c
+            }
+            // ld64.lld with rustc's arguments for Apple's ld64 (linker flavor ld64.lld), the
+            // SDK stub as SDKROOT; the install name carries no build folder.
+            Platform::Darwin64 => {
+                let sdk = macos_sdk::write(
+                    &dirs.target.join("cross").join("MacOSX.sdk"),
+                    &tools.libsystem_tbd,
+                )?;
+                let flags = format!(
+                    "-C linker-flavor=ld64.lld -C link-arg=-install_name -C link-arg=@rpath/{}",
+                    platform.lib_name()
+                );
+                let var = t.to_uppercase().replace('-', "_");
+                let mut c = cross_cargo(tools, dirs, feature, platform, false, t);
+                c.arg(build_std)
+                    .env("SDKROOT", &sdk)
+                    .env(format!("CARGO_TARGET_{var}_LINKER"), &tools.ld64_lld)
+                    .env(format!("CARGO_TARGET_{var}_RUSTFLAGS"), &flags);
+                c
+            }
+        };
+        let zig = matches!(platform, Platform::Linux64 | Platform::LinuxAarch64);
+        let std = if platform == Platform::Linux64 {
+            String::new()
+        } else {
+            format!(" {build_std}")
+        };
+        let what = if zig {
+            "cargo zigbuild rustc"
+        } else {
+            "cargo rustc"
+        };
+        cmds.push((cmd, format!("{what}{std} --target {t}")));
+    }
+    Ok(cmds)
+}
+
+/// The built binary of a platform; the macOS slices joined into one universal library.
+fn built_library(tools: &Tools, dirs: &Dirs, platform: Platform) -> Result<Vec<u8>, String> {
+    let libs: Vec<PathBuf> = targets(platform)
+        .iter()
+        .map(|t| cross_lib(dirs, t, platform))
         .collect();
-    let universal = cross_dir(dirs, Platform::Darwin64).join("libmotion_stage.universal.dylib");
+    if platform != Platform::Darwin64 {
+        return read(&libs[0]);
+    }
+    let universal = cross_dir(dirs, platform).join("libmotion_stage.universal.dylib");
     let mut lipo = Command::new(&tools.lipo);
     lipo.arg("-create")
-        .args(&slices)
+        .args(&libs)
         .arg("-output")
         .arg(&universal);
     run(lipo, &format!("{} -create", tools.lipo.display()))?;
-    let darwin_lib = read(&universal)?;
-
-    Ok(vec![
-        (Platform::Linux64, linux_lib),
-        (Platform::Win64, win_lib),
-        (Platform::Darwin64, darwin_lib),
-    ])
+    read(&universal)
 }

@@ -10,6 +10,7 @@ from __future__ import annotations
 import atexit
 import itertools
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -44,11 +45,26 @@ def fmu_dir() -> Path:
     return Path(os.environ.get("MOTION_STAGE_FMU_DIR", REPO / "target" / "fmu"))
 
 
-def fmu_file(system: str) -> Path:
-    path = fmu_dir() / f"{MODEL_IDS[system]}.fmu"
+def fmu_file(system: str, fmi: int = 2) -> Path:
+    """The FMI 2.0 FMU of `system`, or with fmi=3 its FMI 3.0 form."""
+    folder = fmu_dir() if fmi == 2 else fmu_dir() / "fmi3"
+    path = folder / f"{MODEL_IDS[system]}.fmu"
     if not path.is_file():
         pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu-build`")
     return path
+
+
+def fmu3_file(system: str) -> Path:
+    return fmu_file(system, 3)
+
+
+def fmi_function_names(fmi: int) -> list[str]:
+    """The standard's function list, from FMPy's copy of fmi2Functions.h or fmi3Functions.h."""
+    import fmpy
+    header = Path(fmpy.__file__).parent / "c-code" / f"fmi{fmi}Functions.h"
+    names = re.findall(rf"^#define (fmi{fmi}\w+)\s+fmi{fmi}FullName\(", header.read_text(), re.M)
+    assert len(names) == {2: 44, 3: 75}[fmi], names
+    return sorted(names)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -21,20 +21,13 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
 import reference as ref
-from conftest import MODEL_IDS, SYSTEMS, fmu_dir, fmu_file
+from conftest import MODEL_IDS, SYSTEMS, fmi_function_names, fmu3_file, fmu_dir, fmu_file
 from runs import CASES, DT, T_END, reference_run, scaled_error
 from test_simulation import OUTPUTS, RTOL, aligned, amplitude
 
 HERE = Path(__file__).resolve().parent
 
 fmi3Error = 3
-
-
-def fmu3_file(system: str) -> Path:
-    path = fmu_dir() / "fmi3" / f"{MODEL_IDS[system]}.fmu"
-    if not path.is_file():
-        pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu-build`")
-    return path
 
 
 _EXTRACTED: dict[str, tuple] = {}
@@ -313,15 +306,6 @@ def test_serialized_state_continues_bit_identically_in_another_process(system, t
     assert len(first) == 200
 
 
-def fmi3_function_names() -> list[str]:
-    """The standard's function list, from FMPy's copy of fmi3Functions.h."""
-    import fmpy
-    header = Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h"
-    names = re.findall(r"^#define (fmi3\w+)\s+fmi3FullName\(", header.read_text(), re.M)
-    assert len(names) == 75, names
-    return sorted(names)
-
-
 @pytest.mark.parametrize("system", SYSTEMS)
 def test_fmi3_binary_exports_exactly_the_fmi3_functions_and_fmi2_none(system):
     md, unzip = extracted3(system)
@@ -333,13 +317,39 @@ def test_fmi3_binary_exports_exactly_the_fmi3_functions_and_fmi2_none(system):
         if re.match(r"^[0-9a-f]{16} ", line) and "*UND*" not in line
         and (" g " in line or " w " in line)
     )
-    assert exported == fmi3_function_names()
+    assert exported == fmi_function_names(3)
     # The FMU holds that binary only, and documentation/index.html names FMI 3.0's functions.
     import zipfile
     with zipfile.ZipFile(fmu3_file(system)) as z:
         entries = sorted(z.namelist())
         html = z.read("documentation/index.html").decode()
-    assert entries == ["binaries/x86_64-linux/" + so.name, "documentation/index.html",
-                       "modelDescription.xml"]
+    # Only FMI 3.0 platform folders (all five after fmu-build --all-platforms).
+    binaries = [e for e in entries if e.startswith("binaries/")]
+    assert "binaries/x86_64-linux/" + so.name in binaries
+    assert {e.split("/")[1] for e in binaries} <= {
+        "x86_64-linux", "x86_64-windows", "x86_64-darwin", "aarch64-darwin", "aarch64-linux",
+    }, binaries
+    assert [e for e in entries if not e.startswith("binaries/")] == [
+        "documentation/index.html", "modelDescription.xml"]
     assert "FMI 3.0" in html and "binaries/x86_64-linux" in html
     assert "fmi2" not in html and "binaries/linux64" not in html
+
+
+@pytest.mark.parametrize("case", ["default", "limit_cycle"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_ecospy_runs_the_fmi3_fmus_as_fmpy_does(system, case):
+    """A second, independent FMI 3.0 importer: ecospy (libecos, which loads FMUs with fmi4c)."""
+    from test_ecospy import NAMES, as_result, ecos_run
+
+    params = dict(CASES[case], rel_tol=1e-8)
+    start = {f"stage::{k}": float(v) for k, v in params.items()}
+    record = [f"stage::{n}" for n in NAMES(system)]
+    rows3 = ecos_run({"stage": fmu3_file(system)}, start, record)
+    rows2 = ecos_run({"stage": fmu_file(system)}, start, record)
+    # One core behind both interfaces, the same master: the same numbers.
+    np.testing.assert_array_equal(rows3, rows2)
+    fmpy = run(fmu3_file(system), system, "CoSimulation", CASES[case], rtol=1e-8)
+    assert len(fmpy) == len(rows3)
+    err = scaled_error(system, as_result(system, rows3), {n: fmpy[n] for n in NAMES(system)})
+    assert max(err.values()) < 1e-9, err
+    assert abs(rows3[-1, 0]) > 0.019  # it moved (r = 20 mm at 2 s)

@@ -1,14 +1,18 @@
-"""The multi-platform FMUs of `fmu-build --all-platforms` (scripts/platforms.sh):
+"""The multi-platform FMUs of `fmu-build --all-platforms` (scripts/platforms.sh), FMI 2.0 and
+FMI 3.0 (each test runs on both unless its name says otherwise):
 
 - every platform binary in each FMU, within the size budget, listed in the documentation;
-- linux64 needs at most glibc 2.17 (objdump), carries no debug information;
-- each binary exports exactly the FMI 2.0 functions, read with other tools than fmu-build's own
-  check (binutils objdump for ELF and PE, llvm-nm for both Mach-O slices), against the list in
-  FMPy's copy of the standard's fmi2Functions.h;
-- darwin64 is universal (llvm-lipo -info) and links only libSystem (llvm-objdump);
-- win64 runs under Wine: a C master (tests/platform/master.c) compiled with mingw and with gcc
-  gives the same outputs from the Windows DLL as from the Linux library, and a state
-  serialized by the Linux library continues in the Windows one;
+- the Linux binary needs at most glibc 2.17 (objdump), carries no debug information;
+- each binary exports exactly its version's functions, read with other tools than fmu-build's
+  own check (binutils objdump for ELF and PE, llvm-nm for the Mach-O slices), against the list
+  in FMPy's copy of the standard's fmi2Functions.h / fmi3Functions.h;
+- FMI 2.0's darwin64 is universal (llvm-lipo -info), FMI 3.0 has one thin library per
+  architecture; every Mach-O links only libSystem (llvm-objdump) and the arm64 code is signed;
+- ARM64 Linux (FMI 3.0 only) runs under qemu-user: the same master, compiled by zig for
+  aarch64 against glibc 2.17, gives the x86_64 library's outputs;
+- Windows runs under Wine: a C master (tests/platform/master.c, with -DFMI3 for FMI 3.0)
+  compiled with mingw and with gcc gives the same outputs from the Windows DLL as from the
+  Linux library, and a state serialized by the Linux library continues in the Windows one;
 - fmu-build's binary check rejects a library with an extra export, `--all-platforms` without a
   tool names the package, and a failed build leaves no FMU.
 
@@ -30,9 +34,25 @@ import numpy as np
 import pytest
 from fmpy import supported_platforms
 
-from conftest import MODEL_IDS, REPO, SYSTEMS, fmu_file, variables
+from conftest import MODEL_IDS, REPO, SYSTEMS, fmi_function_names, fmu_file, variables
 
-PLATFORMS = {"linux64": "so", "win64": "dll", "darwin64": "dylib"}
+# The binaries of each version's FMU: folder -> file extension.
+FOLDERS = {
+    2: {"linux64": "so", "win64": "dll", "darwin64": "dylib"},
+    3: {"x86_64-linux": "so", "x86_64-windows": "dll", "x86_64-darwin": "dylib",
+        "aarch64-darwin": "dylib", "aarch64-linux": "so"},
+}
+# ARM64 Linux (FMI 3.0 only) runs under qemu-user with Debian's ARM64 glibc.
+ARM_LINUX = "aarch64-linux"
+QEMU = "qemu-aarch64"
+ARM_SYSROOT = Path("/usr/aarch64-linux-gnu")
+ZIG_PYTHON = REPO / "target" / "cross-tools" / "bin" / "python"
+LINUX = {2: "linux64", 3: "x86_64-linux"}
+WINDOWS = {2: "win64", 3: "x86_64-windows"}
+# (folder, architecture) of every Mach-O slice: FMI 2.0 has one universal library.
+DARWIN = {2: [("darwin64", "x86_64"), ("darwin64", "arm64")],
+          3: [("x86_64-darwin", "x86_64"), ("aarch64-darwin", "arm64")]}
+VERSIONS = pytest.mark.parametrize("fmi", [2, 3])
 WINE = "/usr/lib/wine/wine64"
 MINGW_GCC = "x86_64-w64-mingw32-gcc"
 FMU_BUILD = REPO / "target" / "release" / "fmu-build"
@@ -56,58 +76,50 @@ def tool(name: str, package: str) -> str:
     return path
 
 
-def fmi2_function_names() -> list[str]:
-    """The standard's function list, from FMPy's copy of fmi2Functions.h."""
-    import fmpy
-    header = Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h"
-    names = re.findall(r"^#define (fmi2\w+)\s+fmi2FullName\(", header.read_text(), re.M)
-    assert len(names) == 44, names
-    return sorted(names)
-
-
 _TMP = Path(tempfile.mkdtemp(prefix="motion-stage-platforms-"))
 
 
-def binary(system: str, platform: str) -> Path:
-    """The platform's binary of the FMU, extracted into a temporary folder."""
+def binary(system: str, folder: str, fmi: int = 2) -> Path:
+    """The binary in `folder` of the FMU, extracted into a temporary folder."""
     mid = MODEL_IDS[system]
-    name = f"binaries/{platform}/{mid}.{PLATFORMS[platform]}"
-    out = _TMP / system / name
+    name = f"binaries/{folder}/{mid}.{FOLDERS[fmi][folder]}"
+    out = _TMP / f"{system}{fmi}" / name
     if not out.exists():
-        with zipfile.ZipFile(fmu_file(system)) as z:
+        with zipfile.ZipFile(fmu_file(system, fmi)) as z:
             if name not in z.namelist():
-                pytest.fail(f"{fmu_file(system)} has no {name}: build the FMUs with "
+                pytest.fail(f"{fmu_file(system, fmi)} has no {name}: build the FMUs with "
                             "`bash scripts/platforms.sh` (fmu-build --all-platforms)")
-            z.extract(name, _TMP / system)
+            z.extract(name, _TMP / f"{system}{fmi}")
     return out
 
 
+@VERSIONS
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_each_fmu_carries_every_platform_within_budget(system):
-    path = fmu_file(system)
+def test_each_fmu_carries_every_platform_within_budget(system, fmi):
+    path = fmu_file(system, fmi)
     mid = MODEL_IDS[system]
     with zipfile.ZipFile(path) as z:
         names = set(z.namelist())
         html = z.read("documentation/index.html").decode()
-    want = {f"binaries/{p}/{mid}.{e}" for p, e in PLATFORMS.items()}
-    assert want <= names, sorted(names)
-    assert {n for n in names if n.startswith("binaries/")} == want
-    # FMPy's own reading of the archive's platforms.
-    assert set(supported_platforms(str(path))) >= set(PLATFORMS)
+    want = {f"binaries/{p}/{mid}.{e}" for p, e in FOLDERS[fmi].items()}
+    assert {n for n in names if n.startswith("binaries/")} == want, sorted(names)
+    # FMPy's own reading of the archive's platforms (FMI 2.0's names, for FMI 3.0 as well).
+    assert set(supported_platforms(str(path))) >= set(FOLDERS[2])
     assert path.stat().st_size <= MAX_FMU_BYTES, path.stat().st_size
     section = html[html.index('id="platforms"'):]
-    for p in PLATFORMS:
+    for p in FOLDERS[fmi]:
         assert f"binaries/{p}" in section, p
 
 
-def glibc_versions(so: Path) -> list[tuple[int, ...]]:
-    out = run([tool("objdump", "binutils"), "-T", so]).stdout
+def glibc_versions(so: Path, arm: bool = False) -> list[tuple[int, ...]]:
+    out = dynamic_symbols(so, arm)
     return sorted({tuple(int(x) for x in v.split(".")) for v in re.findall(r"GLIBC_([0-9.]+)", out)})
 
 
+@VERSIONS
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_linux64_needs_at_most_glibc_2_17_and_has_no_debug_info(system):
-    so = binary(system, "linux64")
+def test_linux64_needs_at_most_glibc_2_17_and_has_no_debug_info(system, fmi):
+    so = binary(system, LINUX[fmi], fmi)
     versions = glibc_versions(so)
     assert versions, "no GLIBC symbol versions found: not a glibc-linked library?"
     assert max(versions) <= (2, 17), versions
@@ -116,8 +128,29 @@ def test_linux64_needs_at_most_glibc_2_17_and_has_no_debug_info(system):
     assert ".debug_info" not in sections and ".symtab" not in sections
 
 
-def elf_exports(path: Path) -> list[str]:
-    out = run([tool("objdump", "binutils"), "-T", path]).stdout
+def test_fmi3_aarch64_linux_needs_glibc_2_17_exports_fmi3_only_and_has_no_debug_info():
+    for system in SYSTEMS:
+        so = binary(system, ARM_LINUX, 3)
+        header = run([tool("llvm-readelf", "llvm"), "-h", so]).stdout
+        assert "AArch64" in header, header
+        versions = glibc_versions(so, arm=True)
+        assert versions and max(versions) <= (2, 17), versions
+        assert elf_exports(so, arm=True) == fmi_function_names(3)
+        sections = run([tool("llvm-readelf", "llvm"), "-S", "-W", so]).stdout
+        assert ".dynsym" in sections
+        assert ".debug_info" not in sections and ".symtab" not in sections
+
+
+def dynamic_symbols(path: Path, arm: bool = False) -> str:
+    """`objdump -T`: binutils' for x86-64 (all it reads here), LLVM's for ARM64."""
+    objdump = tool("llvm-objdump", "llvm") if arm else tool("objdump", "binutils")
+    out = run([objdump, "-T", path])
+    assert out.returncode == 0, out.stderr
+    return out.stdout
+
+
+def elf_exports(path: Path, arm: bool = False) -> list[str]:
+    out = dynamic_symbols(path, arm)
     names = []
     for line in out.splitlines():
         parts = line.split()
@@ -142,8 +175,8 @@ def pe_exports(path: Path) -> list[str]:
 
 
 def macho_exports(path: Path, arch: str) -> list[str]:
-    """The slice's external symbols (llvm-nm), which must equal its exports trie, the table the
-    dynamic loader reads (llvm-objdump --exports-trie)."""
+    """The `arch` slice's (or thin library's) external symbols (llvm-nm), which must equal its
+    exports trie, the table the dynamic loader reads (llvm-objdump --exports-trie)."""
     out = run([tool("llvm-nm", "llvm"), "--extern-only", "--defined-only", "--just-symbol-name",
                f"--arch={arch}", path])
     assert out.returncode == 0, out.stderr
@@ -156,13 +189,14 @@ def macho_exports(path: Path, arch: str) -> list[str]:
     return names
 
 
+@VERSIONS
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_each_binary_exports_exactly_the_fmi2_functions(system):
-    want = fmi2_function_names()
-    assert elf_exports(binary(system, "linux64")) == want
-    assert pe_exports(binary(system, "win64")) == want
-    for arch in ("x86_64", "arm64"):
-        assert macho_exports(binary(system, "darwin64"), arch) == want, arch
+def test_each_binary_exports_exactly_its_versions_functions(system, fmi):
+    want = fmi_function_names(fmi)
+    assert elf_exports(binary(system, LINUX[fmi], fmi)) == want
+    assert pe_exports(binary(system, WINDOWS[fmi], fmi)) == want
+    for folder, arch in DARWIN[fmi]:
+        assert macho_exports(binary(system, folder, fmi), arch) == want, arch
 
 
 def macho_load_commands(dylib: Path, arch: str) -> list[tuple[str, str]]:
@@ -180,15 +214,30 @@ def macho_load_commands(dylib: Path, arch: str) -> list[tuple[str, str]]:
     return found
 
 
+def lipo_info(dylib: Path) -> str:
+    lipo = tool("llvm-lipo", "llvm") if shutil.which("llvm-lipo") else tool("llvm-lipo-14", "llvm-14")
+    return run([lipo, "-info", dylib]).stdout
+
+
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_darwin64_is_universal_and_links_only_libsystem(system):
-    dylib = binary(system, "darwin64")
-    info = run([tool("llvm-lipo", "llvm") if shutil.which("llvm-lipo") else tool("llvm-lipo-14", "llvm-14"),
-                "-info", dylib]).stdout
+def test_darwin64_is_universal(system):
+    info = lipo_info(binary(system, "darwin64"))
     assert "Architectures in the fat file" in info, info
     assert sorted(info.rsplit(":", 1)[1].split()) == ["arm64", "x86_64"], info
-    for arch in ("x86_64", "arm64"):
-        cmds = macho_load_commands(dylib, arch)
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_fmi3_darwin_folders_hold_one_architecture_each(system):
+    for folder, arch in DARWIN[3]:
+        info = lipo_info(binary(system, folder, 3))
+        assert "Non-fat file" in info and info.split()[-1] == arch, (folder, info)
+
+
+@VERSIONS
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_darwin_binaries_link_only_libsystem(system, fmi):
+    for folder, arch in DARWIN[fmi]:
+        cmds = macho_load_commands(binary(system, folder, fmi), arch)
         # Its own install name, without the build machine's folders, and libSystem: no other
         # library loaded, weakly loaded or re-exported.
         assert cmds == [("LC_ID_DYLIB", "@rpath/libmotion_stage.dylib"),
@@ -251,12 +300,16 @@ def code_signature_errors(macho: bytes) -> list[str]:
     return errors if seen else ["no code directory"]
 
 
+@VERSIONS
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_darwin64_arm64_slice_carries_a_valid_code_signature(system):
+def test_darwin_arm64_code_carries_a_valid_code_signature(system, fmi):
     # Apple silicon loads only signed code: the linker signs the arm64 slice (ad hoc) and the
     # strip after it must keep every page hash right.
-    slices = macho_slices(binary(system, "darwin64").read_bytes())
-    assert sorted(slices) == ["arm64", "x86_64"]
+    if fmi == 2:
+        slices = macho_slices(binary(system, "darwin64").read_bytes())
+        assert sorted(slices) == ["arm64", "x86_64"]
+    else:
+        slices = {"arm64": binary(system, "aarch64-darwin", 3).read_bytes()}
     assert code_signature_errors(slices["arm64"]) == []
     # The check itself: one flipped byte in the code is one wrong page hash.
     broken = bytearray(slices["arm64"])
@@ -264,12 +317,13 @@ def test_darwin64_arm64_slice_carries_a_valid_code_signature(system):
     assert code_signature_errors(bytes(broken)) == ["page 0 hash differs"]
 
 
+@VERSIONS
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_multi_platform_fmu_passes_fmpy_and_fmutool_checks(system):
+def test_multi_platform_fmu_passes_fmpy_and_fmutool_checks(system, fmi):
     from fmpy.validation import validate_fmu
-    path = fmu_file(system)
+    path = fmu_file(system, fmi)
     with zipfile.ZipFile(path) as z:
-        assert {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")} == set(PLATFORMS)
+        assert {n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")} == set(FOLDERS[fmi])
     assert validate_fmu(str(path)) == []
     fmutool = Path(sys.executable).parent / "fmutool"
     r = run([fmutool, "-input", path, "-check"], timeout=120)
@@ -288,7 +342,7 @@ def fmu_build(*args, env=None):
 
 def stub_library(tmp: Path, compiler: str, extra: str | None, out: str) -> Path:
     """A C library exporting the 44 fmi2 names (and `extra`)."""
-    names = fmi2_function_names() + ([extra] if extra else [])
+    names = fmi_function_names(2) + ([extra] if extra else [])
     src = tmp / "stub.c"
     decl = "__declspec(dllexport) " if "mingw" in compiler else ""
     src.write_text("".join(f"{decl}int {n}(void) {{ return 0; }}\n" for n in names))
@@ -353,6 +407,10 @@ SAVE_AT = 1000
 
 
 class Masters:
+    """The C master (tests/platform/master.c) for each FMI version, built for Linux with gcc
+    and for Windows with mingw, run under Wine; the FMI 3.0 one also for ARM64 Linux, run
+    under qemu-user."""
+
     def __init__(self, tmp: Path):
         self.tmp = tmp
         tool("gcc", "gcc")
@@ -360,15 +418,30 @@ class Masters:
         if not Path(WINE).is_file():
             pytest.fail(f"{WINE} is missing: install the Debian package wine64 "
                         "(bash scripts/platforms.sh --with-wine does)")
-        self.linux = tmp / "master"
-        self.windows = tmp / "master.exe"
-        r = run(["gcc", "-O2", "-std=c99", "-Wall", "-Werror", "-o", self.linux,
-                 MASTER_SRC / "master.c", "-ldl"])
+        self.exe = {}
+        for fmi in (2, 3):
+            flags = ["-O2", "-std=c99", "-Wall", "-Werror"] + (["-DFMI3"] if fmi == 3 else [])
+            linux, windows = tmp / f"master{fmi}", tmp / f"master{fmi}.exe"
+            r = run(["gcc", *flags, "-o", linux, MASTER_SRC / "master.c", "-ldl"])
+            assert r.returncode == 0, r.stderr
+            # C99 printf (17 significant digits printed exactly as on Linux).
+            r = run([MINGW_GCC, *flags, "-D__USE_MINGW_ANSI_STDIO=1", "-o", windows,
+                     MASTER_SRC / "master.c"])
+            assert r.returncode == 0, r.stderr
+            self.exe[fmi, "linux"], self.exe[fmi, "windows"] = linux, windows
+        # The FMI 3.0 master for ARM64 Linux, by the zig that links the ARM64 library.
+        if not ZIG_PYTHON.is_file():
+            pytest.fail(f"{ZIG_PYTHON} is missing: run `bash scripts/platforms.sh`")
+        arm = tmp / "master3-arm"
+        r = run([ZIG_PYTHON, "-m", "ziglang", "cc", "-target", "aarch64-linux-gnu.2.17", "-O2",
+                 "-std=c99", "-Wall", "-Werror", "-DFMI3", "-o", arm, MASTER_SRC / "master.c",
+                 "-ldl"])
         assert r.returncode == 0, r.stderr
-        # C99 printf (17 significant digits printed exactly as on Linux).
-        r = run([MINGW_GCC, "-O2", "-std=c99", "-Wall", "-Werror", "-D__USE_MINGW_ANSI_STDIO=1",
-                 "-o", self.windows, MASTER_SRC / "master.c"])
-        assert r.returncode == 0, r.stderr
+        self.exe[3, "arm"] = arm
+        self.qemu = tool(QEMU, "qemu-user")
+        if not (ARM_SYSROOT / "lib" / "ld-linux-aarch64.so.1").is_file():
+            pytest.fail(f"{ARM_SYSROOT} has no ARM64 glibc: install the Debian package "
+                        "libc6-arm64-cross (bash scripts/platforms.sh --with-wine does)")
         # Test-only stand-in for bcryptprimitives.dll, which Wine 8 lacks; the masters run in tmp.
         r = run([MINGW_GCC, "-O2", "-shared", "-o", tmp / "bcryptprimitives.dll",
                  MASTER_SRC / "bcryptprimitives.c", MASTER_SRC / "bcryptprimitives.def",
@@ -382,33 +455,38 @@ class Masters:
     def win_path(p: Path) -> str:
         return "Z:" + str(p).replace("/", "\\")
 
-    def run(self, system, platform, mode, h, n, params, *extra):
+    def run(self, system, fmi, os_name, mode, h, n, params, *extra):
+        # FMI 3.0 keeps FMI 2.0's value references (test_fmi3.py checks it).
         vs = variables(system)
-        guid = fmu_guid(system)
         sets = ",".join(f"{vs[k].valueReference}={v!r}" for k, v in params.items()) or "-"
         outs = ",".join(str(vs[k].valueReference) for k in OUTPUTS[system])
-        lib = binary(system, platform)
+        folder = {"linux": LINUX[fmi], "windows": WINDOWS[fmi], "arm": ARM_LINUX}[os_name]
+        lib = binary(system, folder, fmi)
+        args = [lib, fmu_token(system, fmi), mode, repr(h), str(n), sets, outs, *extra]
         env = {**self.env, "MASTER_NX": str(N_STATES[system])}
-        if platform == "win64":
-            extra = [self.win_path(Path(e)) if isinstance(e, Path) else e for e in extra]
-            cmd = [WINE, self.windows, self.win_path(lib), guid, mode, repr(h), str(n), sets, outs,
-                   *extra]
+        if os_name == "windows":
+            args = [self.win_path(a) if isinstance(a, Path) else a for a in args]
+            cmd = [WINE, self.exe[fmi, os_name], *args]
+        elif os_name == "arm":
+            cmd = [self.qemu, "-L", ARM_SYSROOT, self.exe[fmi, os_name], *args]
         else:
-            cmd = [self.linux, lib, guid, mode, repr(h), str(n), sets, outs, *extra]
+            cmd = [self.exe[fmi, os_name], *args]
         # The master loads the DLL with LOAD_WITH_ALTERED_SEARCH_PATH: its imports are looked up
         # in the DLL's folder, the system folders, then the current folder (not the exe's), so
         # the stand-in bcryptprimitives.dll is found through the current folder.
         r = run(cmd, env=env, timeout=900, cwd=self.tmp)
-        assert r.returncode == 0, (platform, r.returncode, r.stderr[-2000:])
+        assert r.returncode == 0, (folder, r.returncode, r.stderr[-2000:])
         rows = np.array([[float(x) for x in ln.split()] for ln in r.stdout.splitlines()])
         assert rows.shape[1] == 1 + len(OUTPUTS[system]), rows.shape
         return rows
 
 
-def fmu_guid(system: str) -> str:
-    with zipfile.ZipFile(fmu_file(system)) as z:
+def fmu_token(system: str, fmi: int) -> str:
+    """The GUID (FMI 2.0) or instantiation token (FMI 3.0) of the FMU."""
+    with zipfile.ZipFile(fmu_file(system, fmi)) as z:
         xml = z.read("modelDescription.xml").decode()
-    return re.search(r'guid="([^"]+)"', xml).group(1)
+    attr = "guid" if fmi == 2 else "instantiationToken"
+    return re.search(rf'{attr}="([^"]+)"', xml).group(1)
 
 
 @pytest.fixture(scope="module")
@@ -429,31 +507,64 @@ def assert_same_signals(win, lin, what):
         assert err <= tol, f"{what}: column {j}: max |win - linux| = {err:.3e}, range {span:.3e}"
 
 
+@VERSIONS
 @pytest.mark.parametrize("scenario", ["default", "limit_cycle"])
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_win64_under_wine_matches_linux64_in_co_simulation(masters, system, scenario):
+def test_win64_under_wine_matches_linux64_in_co_simulation(masters, system, scenario, fmi):
     params = LIMIT_CYCLE if scenario == "limit_cycle" else {}
-    lin = masters.run(system, "linux64", "cs", H_CS, N_CS, params)
-    win = masters.run(system, "win64", "cs", H_CS, N_CS, params)
+    lin = masters.run(system, fmi, "linux", "cs", H_CS, N_CS, params)
+    win = masters.run(system, fmi, "windows", "cs", H_CS, N_CS, params)
     # The run moved: q_t follows the 10 mm/s ramp to about 2 cm.
     assert 0.015 < lin[-1, 1] < 0.025, lin[-1]
-    assert_same_signals(win, lin, f"{system} {scenario} CS")
+    assert_same_signals(win, lin, f"{system} {scenario} CS FMI {fmi}")
 
 
+@pytest.mark.parametrize("scenario", ["default", "limit_cycle"])
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_win64_under_wine_matches_linux64_in_model_exchange_euler(masters, system):
-    lin = masters.run(system, "linux64", "me", H_ME, N_ME, {})
-    win = masters.run(system, "win64", "me", H_ME, N_ME, {})
+def test_fmi3_co_simulation_under_wine_is_fmi2s(masters, system, scenario):
+    # One core under both interfaces: the same numbers, on Windows as on Linux.
+    params = LIMIT_CYCLE if scenario == "limit_cycle" else {}
+    v2 = masters.run(system, 2, "windows", "cs", H_CS, N_CS, params)
+    v3 = masters.run(system, 3, "windows", "cs", H_CS, N_CS, params)
+    np.testing.assert_array_equal(v3, v2)
+
+
+@VERSIONS
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_win64_under_wine_matches_linux64_in_model_exchange_euler(masters, system, fmi):
+    lin = masters.run(system, fmi, "linux", "me", H_ME, N_ME, {})
+    win = masters.run(system, fmi, "windows", "me", H_ME, N_ME, {})
     assert np.all(np.isfinite(lin)) and np.ptp(lin[:, 1]) > 0
-    assert_same_signals(win, lin, f"{system} ME Euler")
+    assert_same_signals(win, lin, f"{system} ME Euler FMI {fmi}")
+
+
+@VERSIONS
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_state_serialized_on_linux64_continues_on_win64(masters, system, fmi, tmp_path):
+    state = tmp_path / "state.bin"
+    full = masters.run(system, fmi, "linux", "cs", H_CS, N_CS, LIMIT_CYCLE, "--save",
+                       str(SAVE_AT), state)
+    assert state.stat().st_size > 0
+    resumed = masters.run(system, fmi, "windows", "cs", H_CS, N_CS, {}, "--load", str(SAVE_AT),
+                          state)
+    # The gains come with the state: the resumed run is the limit-cycle one, not the default.
+    assert_same_signals(resumed, full[SAVE_AT:], f"{system} resumed on Windows, FMI {fmi}")
+
+
+@pytest.mark.parametrize("scenario", ["default", "limit_cycle"])
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_fmi3_aarch64_linux_under_qemu_matches_x86_64_linux(masters, system, scenario):
+    params = LIMIT_CYCLE if scenario == "limit_cycle" else {}
+    x86 = masters.run(system, 3, "linux", "cs", H_CS, N_CS, params)
+    arm = masters.run(system, 3, "arm", "cs", H_CS, N_CS, params)
+    assert 0.015 < x86[-1, 1] < 0.025, x86[-1]
+    assert_same_signals(arm, x86, f"{system} {scenario} CS on ARM64")
 
 
 @pytest.mark.parametrize("system", SYSTEMS)
-def test_state_serialized_on_linux64_continues_on_win64(masters, system, tmp_path):
+def test_fmi3_state_serialized_on_x86_64_continues_on_aarch64(masters, system, tmp_path):
     state = tmp_path / "state.bin"
-    full = masters.run(system, "linux64", "cs", H_CS, N_CS, LIMIT_CYCLE, "--save", str(SAVE_AT),
-                       state)
-    assert state.stat().st_size > 0
-    resumed = masters.run(system, "win64", "cs", H_CS, N_CS, {}, "--load", str(SAVE_AT), state)
-    # The gains come with the state: the resumed run is the limit-cycle one, not the default.
-    assert_same_signals(resumed, full[SAVE_AT:], f"{system} resumed on win64")
+    full = masters.run(system, 3, "linux", "cs", H_CS, N_CS, LIMIT_CYCLE, "--save",
+                       str(SAVE_AT), state)
+    resumed = masters.run(system, 3, "arm", "cs", H_CS, N_CS, {}, "--load", str(SAVE_AT), state)
+    assert_same_signals(resumed, full[SAVE_AT:], f"{system} resumed on ARM64")
