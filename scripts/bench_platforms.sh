@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Time per fmi2DoStep of the same C master (tests/platform/master.c) on the win64 DLL under Wine
-# and on the linux64 library, from the FMUs in target/fmu (built by scripts/platforms.sh):
+# Time per step (fmi2DoStep and one fmi2GetReal, the loop timed as a whole) of the same C master
+# (tests/platform/master.c) on the win64 DLL under Wine and on the linux64 library, from the FMUs
+# in target/fmu (built by scripts/platforms.sh):
 # System beta, 10 s at 1 kHz, defaults and limit-cycle gains; median of BENCH_REPS runs (5).
 # Wine is not Windows: only the ratio means something. Needs scripts/platforms.sh --with-wine.
 set -euo pipefail
@@ -35,5 +36,5 @@ for scenario in default limit_cycle; do
     done
     lin=$(cat "$T/$scenario.linux64")
     win=$(cat "$T/$scenario.win64")
-    echo "beta_$scenario: linux64 $lin s, win64 (Wine) $win s per fmi2DoStep, ratio win64/linux64 $(python3 -c "print(f'{$win/$lin:.2f}')")"
+    echo "beta_$scenario: linux64 $lin s, win64 (Wine) $win s per step, ratio win64/linux64 $(python3 -c "print(f'{$win/$lin:.2f}')")"
 done

@@ -11,7 +11,9 @@
  * --save K FILE: after step K, writes the serialized FMU state to FILE (the run goes on).
  * --load K FILE: after initialization, restores the state serialized in FILE and runs steps
  *                K+1..N (CS only).
- * With MASTER_TIMING set, prints the mean wall time per doStep to stderr.
+ * With MASTER_TIMING set (CS), prints nothing to stdout and the mean wall time per step of the
+ * loop (doStep and one get of the outputs) to stderr: one clock reading before the loop and one
+ * after, so that the clock's own cost (a system call under Wine) does not count.
  * The exit code is 0 only if every FMI call returned OK. */
 #ifndef _WIN32
 #define _POSIX_C_SOURCE 200809L
@@ -368,17 +370,16 @@ int main(int argc, char **argv)
     }
 
     if (cs) {
-        double step_time = 0.0;
+        int timing = getenv("MASTER_TIMING") != NULL;
+        double t0 = now();
         for (i = k0 + 1; i <= n; i++) {
-            double t0 = now();
             fmu_do_step((i - 1) * h, h);
-            step_time += now() - t0;
             fmu_get(out_vr, n_out, y);
-            print_row(i * h, y, n_out);
+            if (!timing) print_row(i * h, y, n_out);
             if (i == save_k) save_state(save_file);
         }
-        if (getenv("MASTER_TIMING") && n > k0)
-            fprintf(stderr, "seconds per doStep: %.6e\n", step_time / (n - k0));
+        if (timing && n > k0)
+            fprintf(stderr, "seconds per doStep and get: %.6e\n", (now() - t0) / (n - k0));
     } else {
         /* Model Exchange: event iteration once, then explicit Euler on the continuous states. */
         double x[16], dx[16];
