@@ -140,10 +140,6 @@ struct Tools {
     path: OsString,
 }
 
-fn env_or(name: &str, default: &str) -> String {
-    std::env::var(name).unwrap_or_else(|_| default.to_string())
-}
-
 /// `name` as a path if it has a slash, else looked up on PATH.
 fn find(name: &str, path: &OsString) -> Option<PathBuf> {
     let p = Path::new(name);
@@ -153,6 +149,25 @@ fn find(name: &str, path: &OsString) -> Option<PathBuf> {
     std::env::split_paths(path)
         .map(|d| d.join(name))
         .find(|c| c.is_file())
+}
+
+/// The tool named by the environment variable `var`, else the first of `names` found; recorded
+/// in `missing` with its package when there is none.
+fn lookup(
+    var: &str,
+    names: &[&str],
+    package: &str,
+    path: &OsString,
+    missing: &mut Vec<String>,
+) -> PathBuf {
+    let found = match std::env::var(var) {
+        Ok(name) => find(&name, path),
+        Err(_) => names.iter().find_map(|n| find(n, path)),
+    };
+    found.unwrap_or_else(|| {
+        missing.push(format!("{} ({package})", names[0]));
+        PathBuf::new()
+    })
 }
 
 /// Finds every cross tool and reports all missing ones at once, naming the packages.
@@ -166,79 +181,64 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
         &std::env::var_os("PATH").unwrap_or_default(),
     ));
     let path = std::env::join_paths(paths).map_err(|e| format!("bad PATH: {e}"))?;
-    let install = "run `bash scripts/platforms.sh`, which installs them";
     let mut missing = Vec::new();
-
-    let cargo = env_or("FMU_BUILD_CROSS_CARGO", "/usr/bin/cargo");
-    let rustc = env_or("FMU_BUILD_CROSS_RUSTC", "/usr/bin/rustc");
-    let cargo = find(&cargo, &path);
-    let rustc = find(&rustc, &path);
-    if cargo.is_none() {
-        missing.push("cargo of Debian's Rust (apt package cargo-web)".to_string());
-    }
-    match &rustc {
-        None => missing.push("rustc of Debian's Rust (apt package rustc-web)".to_string()),
-        Some(r) => {
-            let sysroot = Command::new(r)
-                .args(["--print", "sysroot"])
-                .output()
-                .ok()
-                .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-                .unwrap_or_default();
-            let src = Path::new(&sysroot).join("lib/rustlib/src/rust/library/std");
-            if !src.is_dir() {
-                missing.push(format!(
-                    "the standard library's source for {} at {} (apt package rust-web-src)",
-                    r.display(),
-                    src.display()
-                ));
-            }
-        }
-    }
-    let mingw_gcc = find(
-        &env_or("FMU_BUILD_MINGW_GCC", "x86_64-w64-mingw32-gcc"),
+    let m = &mut missing;
+    let cargo = lookup(
+        "FMU_BUILD_CROSS_CARGO",
+        &["/usr/bin/cargo"],
+        "cargo of Debian's Rust, apt package cargo-web",
         &path,
+        m,
     );
-    if mingw_gcc.is_none() {
-        missing.push("x86_64-w64-mingw32-gcc (apt package gcc-mingw-w64-x86-64)".to_string());
+    let rustc = lookup(
+        "FMU_BUILD_CROSS_RUSTC",
+        &["/usr/bin/rustc"],
+        "rustc of Debian's Rust, apt package rustc-web",
+        &path,
+        m,
+    );
+    if rustc.is_file() {
+        check_std_source(&rustc, m);
     }
-    let lipo = match std::env::var("FMU_BUILD_LIPO") {
-        Ok(l) => find(&l, &path),
-        Err(_) => ["llvm-lipo", "llvm-lipo-16", "llvm-lipo-15", "llvm-lipo-14"]
-            .iter()
-            .find_map(|n| find(n, &path)),
+    let mingw_gcc = lookup(
+        "FMU_BUILD_MINGW_GCC",
+        &["x86_64-w64-mingw32-gcc"],
+        "apt package gcc-mingw-w64-x86-64",
+        &path,
+        m,
+    );
+    let llvm = |n: &str| {
+        [
+            n.to_string(),
+            format!("{n}-16"),
+            format!("{n}-15"),
+            format!("{n}-14"),
+        ]
     };
-    if lipo.is_none() {
-        missing.push("llvm-lipo (apt package llvm)".to_string());
-    }
-    let ld64_lld = match std::env::var("FMU_BUILD_LD64_LLD") {
-        Ok(l) => find(&l, &path),
-        Err(_) => ["ld64.lld-16", "ld64.lld"]
-            .iter()
-            .find_map(|n| find(n, &path)),
-    };
-    if ld64_lld.is_none() {
-        missing.push("ld64.lld-16, LLVM's Mach-O linker (apt package lld-16)".to_string());
-    }
+    let lipo_names = llvm("llvm-lipo");
+    let lipo_names: Vec<&str> = lipo_names.iter().map(String::as_str).collect();
+    let lipo = lookup("FMU_BUILD_LIPO", &lipo_names, "apt package llvm", &path, m);
+    let ld64_lld = lookup(
+        "FMU_BUILD_LD64_LLD",
+        &["ld64.lld-16", "ld64.lld"],
+        "LLVM's Mach-O linker, apt package lld-16",
+        &path,
+        m,
+    );
     // rustc strips Apple binaries with `rust-objcopy` from PATH (rustup ships it, Debian's
     // Rust does not): LLVM's objcopy under that name. The arm64 slice's signature is checked
     // after it (binary_check).
-    let objcopy = match std::env::var("FMU_BUILD_OBJCOPY") {
-        Ok(o) => find(&o, &path),
-        Err(_) => [
-            "llvm-objcopy",
-            "llvm-objcopy-16",
-            "llvm-objcopy-15",
-            "llvm-objcopy-14",
-        ]
-        .iter()
-        .find_map(|n| find(n, &path)),
-    };
-    if objcopy.is_none() {
-        missing.push("llvm-objcopy (apt package llvm)".to_string());
-    }
+    let objcopy_names = llvm("llvm-objcopy");
+    let objcopy_names: Vec<&str> = objcopy_names.iter().map(String::as_str).collect();
+    let objcopy = lookup(
+        "FMU_BUILD_OBJCOPY",
+        &objcopy_names,
+        "apt package llvm",
+        &path,
+        m,
+    );
     if find("cargo-zigbuild", &path).is_none() {
-        missing.push(format!(
+        m.push(format!(
             "cargo-zigbuild (PyPI package cargo-zigbuild, in {})",
             tools_dir.display()
         ));
@@ -246,11 +246,11 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
     let libsystem_tbd = zig_lib_dir(&dirs.root, &tools_dir, &path)
         .map(|d| d.join("libc").join("darwin").join("libSystem.tbd"));
     match &libsystem_tbd {
-        None => missing.push(format!(
+        None => m.push(format!(
             "zig (PyPI package ziglang, in {})",
             tools_dir.display()
         )),
-        Some(t) if !t.is_file() => missing.push(format!(
+        Some(t) if !t.is_file() => m.push(format!(
             "zig's stub of macOS's libSystem at {} (PyPI package ziglang)",
             t.display()
         )),
@@ -258,12 +258,11 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
     }
     if !missing.is_empty() {
         return Err(format!(
-            "--all-platforms needs tools that are missing:\n  - {}\n{install}",
+            "--all-platforms needs tools that are missing:\n  - {}\nrun `bash \
+             scripts/platforms.sh`, which installs them",
             missing.join("\n  - ")
         ));
     }
-    let (cargo, rustc) = (cargo.unwrap_or_default(), rustc.unwrap_or_default());
-    let objcopy = objcopy.unwrap_or_default();
     // cargo-zigbuild runs `cargo` from PATH: make it the cross one.
     fs::create_dir_all(&shim).map_err(|e| format!("cannot create {}: {e}", shim.display()))?;
     for (name, to) in [
@@ -278,12 +277,30 @@ fn find_tools(dirs: &Dirs) -> Result<Tools, String> {
     Ok(Tools {
         cargo,
         rustc,
-        mingw_gcc: mingw_gcc.unwrap_or_default(),
-        lipo: lipo.unwrap_or_default(),
-        ld64_lld: ld64_lld.unwrap_or_default(),
+        mingw_gcc,
+        lipo,
+        ld64_lld,
         libsystem_tbd: libsystem_tbd.unwrap_or_default(),
         path,
     })
+}
+
+/// `-Zbuild-std` needs the standard library's source beside `rustc`.
+fn check_std_source(rustc: &Path, missing: &mut Vec<String>) {
+    let sysroot = Command::new(rustc)
+        .args(["--print", "sysroot"])
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
+    let src = Path::new(&sysroot).join("lib/rustlib/src/rust/library/std");
+    if !src.is_dir() {
+        missing.push(format!(
+            "the standard library's source for {} at {} (apt package rust-web-src)",
+            rustc.display(),
+            src.display()
+        ));
+    }
 }
 
 /// zig's library folder, from `zig env` (`.lib_dir = "..."`, relative to the folder it ran in):
