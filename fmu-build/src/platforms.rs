@@ -453,57 +453,51 @@ fn build_commands(
     platform: Platform,
 ) -> Result<Vec<(Command, String)>, String> {
     let build_std = "-Zbuild-std=std,panic_unwind";
+    // The macOS SDK stub, once for both slices.
+    let sdk = match platform {
+        Platform::Darwin64 => Some(macos_sdk::write(
+            &dirs.target.join("cross").join("MacOSX.sdk"),
+            &tools.libsystem_tbd,
+        )?),
+        _ => None,
+    };
     let mut cmds = Vec::new();
     for &t in targets(platform) {
+        let cargo = |zig| cross_cargo(tools, dirs, feature, platform, zig, t);
         let cmd = match platform {
             // The prebuilt std of Debian's Rust, linked by zig against glibc 2.17's symbols.
-            Platform::Linux64 => cross_cargo(tools, dirs, feature, platform, true, t),
+            Platform::Linux64 => (cargo(true), format!("cargo zigbuild rustc --target {t}")),
             // No prebuilt std for ARM here: built from source, linked by zig as for x86_64.
             Platform::LinuxAarch64 => {
-                let mut c = cross_cargo(tools, dirs, feature, platform, true, t);
+                let mut c = cargo(true);
                 c.arg(build_std);
-                c
+                (c, format!("cargo zigbuild rustc {build_std} --target {t}"))
             }
             Platform::Win64 => {
-                let mut c = cross_cargo(tools, dirs, feature, platform, false, t);
+                let mut c = cargo(false);
                 c.arg(build_std).env(
                     "CARGO_TARGET_X86_64_PC_WINDOWS_GNU_LINKER",
                     &tools.mingw_gcc,
                 );
-                c
+                (c, format!("cargo rustc {build_std} --target {t}"))
             }
             // ld64.lld with rustc's arguments for Apple's ld64 (linker flavor ld64.lld), the
             // SDK stub as SDKROOT; the install name carries no build folder.
             Platform::Darwin64 => {
-                let sdk = macos_sdk::write(
-                    &dirs.target.join("cross").join("MacOSX.sdk"),
-                    &tools.libsystem_tbd,
-                )?;
                 let flags = format!(
                     "-C linker-flavor=ld64.lld -C link-arg=-install_name -C link-arg=@rpath/{}",
                     platform.lib_name()
                 );
                 let var = t.to_uppercase().replace('-', "_");
-                let mut c = cross_cargo(tools, dirs, feature, platform, false, t);
+                let mut c = cargo(false);
                 c.arg(build_std)
-                    .env("SDKROOT", &sdk)
+                    .env("SDKROOT", sdk.as_deref().unwrap_or(Path::new("")))
                     .env(format!("CARGO_TARGET_{var}_LINKER"), &tools.ld64_lld)
                     .env(format!("CARGO_TARGET_{var}_RUSTFLAGS"), &flags);
-                c
+                (c, format!("cargo rustc {build_std} --target {t}"))
             }
         };
-        let zig = matches!(platform, Platform::Linux64 | Platform::LinuxAarch64);
-        let std = if platform == Platform::Linux64 {
-            String::new()
-        } else {
-            format!(" {build_std}")
-        };
-        let what = if zig {
-            "cargo zigbuild rustc"
-        } else {
-            "cargo rustc"
-        };
-        cmds.push((cmd, format!("{what}{std} --target {t}")));
+        cmds.push(cmd);
     }
     Ok(cmds)
 }
