@@ -563,3 +563,80 @@ fn steps_across_a_named_kink_are_checked_by_the_defect_and_only_those() {
         "{extra} defect checks, {st:?}"
     );
 }
+
+/// [`Stiff`] driven by an input held over each interval: `x' = A x + [u, 0]`, as a plant whose
+/// input a master changes at every communication point.
+struct Driven(f64);
+impl Driven {
+    /// The exact step over `tau` with `u` held, in the modal coordinates of [`Stiff`].
+    fn exact_step(x: &Vector2<f64>, u: f64, tau: f64) -> Vector2<f64> {
+        let modal = |w: f64, b: f64, l: f64| (l * tau).exp() * w + ((l * tau).exp() - 1.0) / l * b;
+        let w1 = modal((x[0] + x[1]) / 2.0, u / 2.0, -1.0);
+        let w2 = modal((x[0] - x[1]) / 2.0, u / 2.0, L2);
+        Vector2::new(w1 + w2, w1 - w2)
+    }
+}
+impl OdeSystem<2> for Driven {
+    fn rhs(&self, _t: f64, x: &Vector2<f64>) -> Vector2<f64> {
+        Stiff::a() * x + Vector2::new(self.0, 0.0)
+    }
+    fn jacobian(&self, _t: f64, _x: &Vector2<f64>) -> SMatrix<f64, 2, 2> {
+        Stiff::a()
+    }
+}
+
+/// An input that changes at every point of a stiff run: `Auto` lands each step with Rodas3
+/// (three right-hand side calls per step instead of Rodas5P's eight), as accurate as the
+/// tolerance asks, and a run serialized after such a step passes the restore check and
+/// continues bit for bit.
+#[test]
+fn input_changes_at_every_point_land_with_rodas3() {
+    let (h, n, rtol) = (1e-3, 2000u32, 1e-6);
+    let u = |k: u32| (f64::from(k) * h * 7.0).sin();
+    let s = Settings::with_nominals(Method::Auto, rtol, &Vector2::repeat(1.0));
+    let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
+    let mut exact = Vector2::new(1.0, 0.0);
+    let mut err: f64 = 0.0;
+    let mut copy: Option<Integrator<2>> = None;
+    for k in 0..n {
+        ig.input_changed();
+        ig.integrate_to(&Driven(u(k)), f64::from(k + 1) * h)
+            .unwrap();
+        exact = Driven::exact_step(&exact, u(k), h);
+        err = err.max((ig.state() - exact).amax());
+        if let Some(c) = copy.as_mut() {
+            c.input_changed();
+            c.integrate_to(&Driven(u(k)), f64::from(k + 1) * h).unwrap();
+            assert_eq!(c.state().map(f64::to_bits), ig.state().map(f64::to_bits));
+        } else if k == n / 2 {
+            let json = serde_json::to_string(&ig).unwrap();
+            let c: Integrator<2> = serde_json::from_str(&json).unwrap();
+            c.check_restored(&Driven(u(k)), ig.t(), &ig.state(), true)
+                .expect("a state after a landing step is one a run produces");
+            copy = Some(c);
+        }
+    }
+    assert!(err < 10.0 * rtol, "error {err:e}");
+    let st = ig.stats();
+    assert_eq!(ig.active_method(), Method::Implicit, "{st:?}");
+    // After the switch every step lands on a point: with `f` after the input change, the
+    // difference quotient for `df/dt` and `f` at the new point, five calls a step (Rodas5P
+    // takes ten).
+    let implicit_calls = st.rhs_evals - 6 * (st.steps - st.implicit_steps);
+    assert!(st.implicit_steps >= u64::from(n) / 2, "{st:?}");
+    assert!(implicit_calls < 6 * st.implicit_steps, "{st:?}");
+    // Rodas5P alone, the same run: every step has to take its ten calls.
+    let s = Settings::with_nominals(Method::Implicit, rtol, &Vector2::repeat(1.0));
+    let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
+    for k in 0..n {
+        ig.input_changed();
+        ig.integrate_to(&Driven(u(k)), f64::from(k + 1) * h)
+            .unwrap();
+    }
+    assert!(
+        ig.stats().rhs_evals >= 9 * ig.stats().steps,
+        "{:?}",
+        ig.stats()
+    );
+    assert!((ig.state() - exact).amax() < 10.0 * rtol);
+}

@@ -42,7 +42,7 @@ impl<const N: usize> Integrator<N> {
             self.err_old = err_sq.sqrt().max(1e-4);
             self.rejected_last = false;
             self.dense = Some(Dense {
-                kind: Active::Explicit,
+                kind: StepKind::Explicit,
                 t0: self.tn,
                 h,
                 c: tr.dense,

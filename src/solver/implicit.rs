@@ -1,4 +1,5 @@
-//! A Rodas5P step with the Jacobian cache and Gustafsson's predictive step size controller.
+//! A Rodas5P step with the Jacobian cache and Gustafsson's predictive step size controller, and
+//! the Rodas3 landing step of [`Method::Auto`].
 
 use nalgebra::SVector;
 
@@ -17,7 +18,14 @@ impl<const N: usize> Integrator<N> {
             h, t_new, t_end, ..
         } = *step;
         self.ensure_jacobian(sys, h)?;
-        let lu = rodas5p::factor(&self.jac.jac, h);
+        if self.settings.method == Method::Auto
+            && t_new == t_end
+            && h <= LANDING_FRACTION * step.h_prop
+            && self.step_landing(sys, step)
+        {
+            return Ok(true);
+        }
+        let lu = iteration::factor(&self.jac.jac, h, rodas5p::GAMMA);
         self.stats.lu_decompositions += 1;
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
@@ -59,6 +67,75 @@ impl<const N: usize> Integrator<N> {
         }
         self.accept_implicit(step, fac, err, tr, f1);
         Ok(true)
+    }
+
+    /// A Rodas3 step landing on the target (the rule is documented on [`Integrator`]); `false`
+    /// leaves everything but the counters as it was, for Rodas5P to take the step.
+    fn step_landing<S: OdeSystem<N>>(&mut self, sys: &S, step: &Step) -> bool {
+        let Step { h, t_new, .. } = *step;
+        let lu = iteration::factor(&self.jac.jac, h, rodas3::GAMMA);
+        self.stats.lu_decompositions += 1;
+        let Some(lu) = lu else {
+            return false;
+        };
+        let k = 1.0 / rodas3::LOCAL_TOL_FRACTION;
+        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+        let tr = rodas3::trial(
+            sys,
+            self.tn,
+            &self.xn,
+            &self.fxn,
+            &self.jac.f_t,
+            &lu,
+            h,
+            rtol,
+            &atol,
+        );
+        self.stats.rhs_evals += 2;
+        // NaN fails the comparison.
+        if !(tr.smooth && tr.err <= 1.0) {
+            return false;
+        }
+        let zero = SVector::<f64, N>::zeros();
+        self.dense = Some(Dense {
+            kind: StepKind::Landing,
+            t0: self.tn,
+            h,
+            c: [self.xn, tr.x1, zero, zero, zero],
+        });
+        // `f` at the new point is left to the next call: the input is likely to change there,
+        // and then `f` is evaluated anew anyway (a call that continues evaluates the same `f`).
+        self.accept_point(t_new, tr.x1, self.fxn);
+        self.f_valid = false;
+        true
+    }
+
+    /// The new internal point of an accepted implicit step, and the stiffness rule's count
+    /// towards DOPRI5 with the step size now proposed.
+    #[inline]
+    fn accept_point(&mut self, t_new: f64, x1: SVector<f64, N>, f1: SVector<f64, N>) {
+        let rho = if self.settings.method == Method::Auto {
+            self.spectral_radius()
+        } else {
+            0.0
+        };
+        self.rejected_last = false;
+        self.tn = t_new;
+        self.xn = x1;
+        self.fxn = f1;
+        self.jac.valid = false;
+        self.stats.steps += 1;
+        self.stats.implicit_steps += 1;
+        if self.settings.method == Method::Auto {
+            if self.h * rho < EXPLICIT_H_RHO {
+                self.explicit_hits += 1;
+                if self.explicit_hits >= EXPLICIT_HITS {
+                    self.switch_to(Active::Explicit);
+                }
+            } else {
+                self.explicit_hits = 0;
+            }
+        }
     }
 
     /// The Jacobian and `df/dt` at the internal point, unless the cache holds them already.
@@ -117,34 +194,13 @@ impl<const N: usize> Integrator<N> {
         self.first_step = false;
         self.h_old = h;
         self.err_old = err.max(0.01);
-        self.rejected_last = false;
-        let rho = if self.settings.method == Method::Auto {
-            self.spectral_radius()
-        } else {
-            0.0
-        };
         self.dense = Some(Dense {
-            kind: Active::Implicit,
+            kind: StepKind::Implicit,
             t0: self.tn,
             h,
             c: tr.dense,
         });
-        self.tn = t_new;
-        self.xn = tr.x1;
-        self.fxn = f1;
-        self.jac.valid = false;
-        self.stats.steps += 1;
-        self.stats.implicit_steps += 1;
         self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
-        if self.settings.method == Method::Auto {
-            if self.h * rho < EXPLICIT_H_RHO {
-                self.explicit_hits += 1;
-                if self.explicit_hits >= EXPLICIT_HITS {
-                    self.switch_to(Active::Explicit);
-                }
-            } else {
-                self.explicit_hits = 0;
-            }
-        }
+        self.accept_point(t_new, tr.x1, f1);
     }
 }

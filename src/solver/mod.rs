@@ -6,8 +6,9 @@
 //!   5(4) with the analytic Jacobian (one inverse of the iteration matrix per step; Jacobian and
 //!   `df/dt` reused after a rejected step) and a 4th-order dense output, checked by its filtered
 //!   mid-step defect.
-//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, Rodas5P while it is (the rule is
-//!   documented on [`Integrator`]).
+//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, Rodas5P while it is, and Rodas3
+//!   (order 3, two right-hand side calls a step) for the short implicit steps that land on a
+//!   call's target after an input change (the rules are documented on [`Integrator`]).
 //!
 //! `rtol`/`atol` aim at the global error (see [`Settings`]). Everything lives on the stack: no
 //! allocation per step (tests/solver_alloc.rs counts them).
@@ -16,8 +17,10 @@ mod dopri5;
 mod driver;
 mod explicit;
 mod implicit;
+mod iteration;
 mod norms;
 mod restore;
+mod rodas3;
 mod rodas5p;
 mod stiffness;
 
@@ -164,10 +167,34 @@ impl Active {
     }
 }
 
+/// The formula of an accepted step: what its dense output is and how a restored step is taken
+/// again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+enum StepKind {
+    /// DOPRI5.
+    Explicit,
+    /// Rodas5P.
+    Implicit,
+    /// Rodas3, on a step that lands on the call's target (see [`Integrator`]). Its dense output
+    /// is the line between the step's ends: such a step ends on the point asked for, and the
+    /// next call starts there, so only the ends are ever read.
+    Landing,
+}
+
+impl StepKind {
+    /// The method of the stiffness rule that the step belongs to.
+    fn active(self) -> Active {
+        match self {
+            StepKind::Explicit => Active::Explicit,
+            StepKind::Implicit | StepKind::Landing => Active::Implicit,
+        }
+    }
+}
+
 /// Continuous extension of the last accepted step `[t0, t0 + h]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct Dense<const N: usize> {
-    kind: Active,
+    kind: StepKind,
     t0: f64,
     h: f64,
     c: [SVector<f64, N>; 5],
@@ -178,8 +205,10 @@ impl<const N: usize> Dense<N> {
     fn eval(&self, t: f64) -> SVector<f64, N> {
         let s = (t - self.t0) / self.h;
         match self.kind {
-            Active::Explicit => dopri5::eval(&self.c, s),
-            Active::Implicit => rodas5p::eval(&self.c, s),
+            StepKind::Explicit => dopri5::eval(&self.c, s),
+            // The landing step's coefficients beyond the ends are zero: Rodas5P's formula is
+            // then the line between them.
+            StepKind::Implicit | StepKind::Landing => rodas5p::eval(&self.c, s),
         }
     }
 }
@@ -235,6 +264,9 @@ const STIFF_SAMPLE: u64 = 8;
 const NONSTIFF_RESET: u32 = 6;
 const EXPLICIT_H_RHO: f64 = 2.0;
 const EXPLICIT_HITS: u32 = 10;
+/// In [`Method::Auto`], an implicit step that lands on the call's target and is at most this
+/// fraction of the proposed step is tried with Rodas3 (see [`Integrator`]).
+const LANDING_FRACTION: f64 = 0.5;
 
 /// One step attempt: its size, end, the size proposed before cutting it, the call's target.
 #[derive(Clone, Copy)]
@@ -270,6 +302,15 @@ const H_LIMIT: f64 = 1e100;
 /// the spectral radius `rho` of the Jacobian by two power iterations per step (warm-started);
 /// when the step Rodas5P proposes satisfies `h rho < 2` on 10 consecutive accepted steps (an
 /// explicit step of that size would be stable), it switches back to DOPRI5.
+///
+/// A step cut to land on the call's target after [`Integrator::input_changed`] or
+/// [`Integrator::invalidate`] is shorter than the step the controller proposes, at times far
+/// shorter (a master whose input changes at every 1 ms communication point, where Rodas5P
+/// proposes 3 to 10 ms). While on Rodas5P in [`Method::Auto`], such a step of at most half the
+/// proposed one is first tried with Rodas3 (order 3, two new right-hand side calls instead of
+/// seven): it is taken if its error estimate meets the same tolerance and no stage crossed a
+/// kink of `f`; else Rodas5P takes the step as before. A landing step leaves the proposed step
+/// size and the controller memory as they were: both belong to Rodas5P's steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator<const N: usize> {
     settings: Settings<N>,

@@ -156,15 +156,22 @@ impl<const N: usize> Integrator<N> {
             return inconsistent("the proposed step size does not follow from the last step");
         }
         let auto = self.settings.method == Method::Auto;
-        if d.kind != self.active && !(auto && self.first_step) {
+        if d.kind.active() != self.active && !(auto && self.first_step) {
             return inconsistent("the last step's method contradicts the active one");
         }
         match d.kind {
-            Active::Explicit if !self.first_step => {
+            StepKind::Explicit if !self.first_step => {
                 return inconsistent("implicit controller memory after an explicit step");
             }
-            Active::Implicit if !self.first_step && self.h_old.to_bits() != d.h.to_bits() => {
+            StepKind::Implicit if !self.first_step && self.h_old.to_bits() != d.h.to_bits() => {
                 return inconsistent("the implicit controller memory is not the last step's");
+            }
+            StepKind::Landing
+                if !auto
+                    || d.h > LANDING_FRACTION * self.h.min(self.settings.max_step)
+                    || !d.c[2..].iter().all(|c| c.iter().all(|&v| v == 0.0)) =>
+            {
+                return inconsistent("the landing step does not follow the rule of its method");
             }
             _ => {}
         }
@@ -187,7 +194,8 @@ impl<const N: usize> Integrator<N> {
         } else {
             return inconsistent("the instance's time lies outside the last step");
         };
-        if !same(&x_at_t, &self.x) || !self.f_valid {
+        // A landing step leaves `f` at its end to the next call; every other step computes it.
+        if !same(&x_at_t, &self.x) || (!self.f_valid && d.kind != StepKind::Landing) {
             return inconsistent("the instance's state is not the last step's solution");
         }
         // The last step again, from its start point. `f` there is the previous step's last
@@ -218,13 +226,13 @@ impl<const N: usize> Integrator<N> {
     ) -> bool {
         let x0 = &d.c[0];
         let (x1, f1, c) = match d.kind {
-            Active::Explicit => {
+            StepKind::Explicit => {
                 let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
                 let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
                 let tr = dopri5::trial(sys, d.t0, x0, k1, d.h, rtol, &atol, None);
                 (tr.x1, tr.k7, tr.dense)
             }
-            Active::Implicit => {
+            StepKind::Implicit | StepKind::Landing => {
                 let jac = sys.jacobian(d.t0, x0);
                 let f_t = match sys.time_derivative(d.t0, x0) {
                     Some(f_t) => f_t,
@@ -233,18 +241,30 @@ impl<const N: usize> Integrator<N> {
                         (sys.rhs(t1, x0) - k1) / (t1 - d.t0)
                     }
                 };
-                let Some(lu) = rodas5p::factor(&jac, d.h) else {
-                    return false;
-                };
-                let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
-                let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-                let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
-                let f1 = sys.rhs(self.tn, &tr.x1);
-                (tr.x1, f1, tr.dense)
+                if d.kind == StepKind::Landing {
+                    let Some(lu) = iteration::factor(&jac, d.h, rodas3::GAMMA) else {
+                        return false;
+                    };
+                    let k = 1.0 / rodas3::LOCAL_TOL_FRACTION;
+                    let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                    let tr = rodas3::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
+                    let f1 = sys.rhs(self.tn, &tr.x1);
+                    let zero = SVector::<f64, N>::zeros();
+                    (tr.x1, f1, [*x0, tr.x1, zero, zero, zero])
+                } else {
+                    let Some(lu) = iteration::factor(&jac, d.h, rodas5p::GAMMA) else {
+                        return false;
+                    };
+                    let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
+                    let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                    let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
+                    let f1 = sys.rhs(self.tn, &tr.x1);
+                    (tr.x1, f1, tr.dense)
+                }
             }
         };
         same(&x1, &self.xn)
-            && same(&f1, &self.fxn)
+            && (!self.f_valid || same(&f1, &self.fxn))
             && c.iter().zip(d.c.iter()).all(|(a, b)| same(a, b))
     }
 }

@@ -15,14 +15,15 @@
 //! components the raw defect is the interpolation error times `h lambda`; filtered it is about
 //! the error itself), and the step is judged by the larger of the two estimates.
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
+use super::iteration::Solver;
 use super::{err_norm, finite, weights};
 use crate::ode::OdeSystem;
 
 /// The error estimate `U_8` is of order `h^5`: the step size controller's exponent.
 pub(super) const ERR_EXPO: f64 = 0.2;
-const GAMMA: f64 = 0.211_937_563_194_290_14;
+pub(super) const GAMMA: f64 = 0.211_937_563_194_290_14;
 const C2: f64 = 0.635_812_689_582_870_4;
 const C3: f64 = 0.409_579_839_339_753_5;
 const C4: f64 = 0.976_930_672_506_071_6;
@@ -108,91 +109,6 @@ const H: [[f64; 8]; 3] = [
         4.883_087_185_713_722,
     ],
 ];
-
-/// The inverse of the iteration matrix `I/(gamma h) - J`. Each step solves with it eight
-/// times (nine at a kink); for a handful of states a product with the explicit inverse
-/// (independent dot products) is cheaper than two triangular solves (a chain of dependent
-/// operations), and as accurate for these well-conditioned matrices (the diagonal dominates as
-/// `h` shrinks).
-#[derive(Clone, Copy)]
-pub(super) struct Solver<const N: usize> {
-    inv: SMatrix<f64, N, N>,
-}
-
-impl<const N: usize> Solver<N> {
-    #[inline]
-    pub fn solve(&self, b: &SVector<f64, N>) -> SVector<f64, N> {
-        self.inv * b
-    }
-}
-
-/// `I/(gamma h) - J`, inverted; `None` if singular or not finite.
-///
-/// In-place Gauss-Jordan elimination with partial pivoting (`N^3` multiply-adds), once per
-/// step: cheaper than an LU followed by `N` solves for the columns of the inverse. Row swaps
-/// turn into column swaps of the result, undone at the end.
-pub(super) fn factor<const N: usize>(jac: &SMatrix<f64, N, N>, h: f64) -> Option<Solver<N>> {
-    let d = 1.0 / (GAMMA * h);
-    let mut a = [[0.0; N]; N];
-    for (i, row) in a.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = if i == j {
-                d - jac[(i, j)]
-            } else {
-                -jac[(i, j)]
-            };
-        }
-    }
-    let mut swaps = [0usize; N];
-    for k in 0..N {
-        let mut p = k;
-        let mut best = a[k][k].abs();
-        for (i, row) in a.iter().enumerate().skip(k + 1) {
-            if row[k].abs() > best {
-                best = row[k].abs();
-                p = i;
-            }
-        }
-        if best == 0.0 || !best.is_finite() {
-            return None;
-        }
-        a.swap(p, k);
-        swaps[k] = p;
-        // The single elements of a row (its pivot column) are written after the row's vector
-        // update, not before: a scalar store followed by a vector load of the same row stalls
-        // store forwarding. `pr[k]` is not used by the update (`row[k]` is overwritten).
-        let inv = 1.0 / a[k][k];
-        let mut pr = a[k];
-        for v in pr.iter_mut() {
-            *v *= inv;
-        }
-        for (i, row) in a.iter_mut().enumerate() {
-            if i != k {
-                let f = row[k];
-                for (v, p) in row.iter_mut().zip(pr.iter()) {
-                    *v -= f * p;
-                }
-                row[k] = -f * inv;
-            }
-        }
-        a[k] = pr;
-        a[k][k] = inv;
-    }
-    for k in (0..N).rev() {
-        let p = swaps[k];
-        if p != k {
-            for row in a.iter_mut() {
-                row.swap(k, p);
-            }
-        }
-    }
-    let inv = SMatrix::<f64, N, N>::from_fn(|i, j| a[i][j]);
-    if super::finite_m(&inv) {
-        Some(Solver { inv })
-    } else {
-        None
-    }
-}
 
 /// The filtered defect counts as an error estimate divided by this weight.
 pub(super) const DEFECT_WEIGHT: f64 = 2.0;
@@ -310,48 +226,6 @@ fn slope<const N: usize>(c: &[SVector<f64, N>; 5], s: f64) -> SVector<f64, N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// `M * inv(M) = I` for `M = I/(gamma h) - J`, including pivots that must be swapped.
-    fn check<const N: usize>(jac: SMatrix<f64, N, N>, h: f64) {
-        let mut m = -jac;
-        for i in 0..N {
-            m[(i, i)] += 1.0 / (GAMMA * h);
-        }
-        let inv = factor(&jac, h).expect("regular").inv;
-        let err = (m * inv - SMatrix::<f64, N, N>::identity()).abs().max();
-        assert!(err < 1e-12, "{err:e}");
-    }
-
-    #[test]
-    fn inverse_of_the_iteration_matrix() {
-        let h = 0.25;
-        let d = 1.0 / (GAMMA * h);
-        // d = 1/(gamma h) on the diagonal: J[0][0] = d leaves a zero pivot, J[1][1] = d too.
-        #[rustfmt::skip]
-        let j = SMatrix::<f64, 4, 4>::from_row_slice(&[
-            d, 3.0, -1.0, 0.5,
-            2.0, d, 4.0, -2.0,
-            -7.0, 1.0, 2.0, 9.0,
-            0.1, -5.0, 3.0, 1.0,
-        ]);
-        check(j, h);
-        let j6 = SMatrix::<f64, 6, 6>::from_fn(|i, k| {
-            ((i * 7 + k * 3) % 11) as f64 - 5.0 + if i == k { d } else { 0.0 }
-        });
-        check(j6, h);
-        check(SMatrix::<f64, 1, 1>::new(-3.0), 1e-3);
-    }
-
-    #[test]
-    fn singular_or_non_finite_iteration_matrix_is_refused() {
-        // J = I/(gamma h): the iteration matrix is zero.
-        let h = 0.25;
-        let j = SMatrix::<f64, 2, 2>::identity() * (1.0 / (GAMMA * h));
-        assert!(factor(&j, h).is_none());
-        let mut j = SMatrix::<f64, 2, 2>::zeros();
-        j[(0, 1)] = f64::NAN;
-        assert!(factor(&j, 0.25).is_none());
-    }
 
     /// The mid-step defect's `h u'` is the derivative of the dense output (central differences).
     #[test]
