@@ -477,10 +477,11 @@ impl Instance {
 
     #[inline]
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        // An unchanged set is allowed in every state where it is recognized and changes
-        // nothing; only a call log (when asked for) needs the general path.
+        // A set of inputs (and of unchanged tunable parameters) is allowed in every state where
+        // it is recognized, and cannot fail; only a call log (when asked for) needs the general
+        // path.
         if !self.enabled(LogCategory::Calls)
-            && dispatch!(&self.core, c => c.inputs_unchanged(vrs, values))
+            && dispatch!(&mut self.core, c => c.set_inputs_fast(vrs, values))
         {
             return Status::Ok;
         }

@@ -356,11 +356,11 @@ impl Instance {
     /// wording of a type error.
     #[inline]
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        // As fmi2SetReal: an unchanged set is answered before the call-sequence check (it is
+        // As fmi2SetReal: a set of inputs is answered before the call-sequence check (it is
         // recognized only in states where fmi3SetFloat64 is allowed, the same as fmi2SetReal's).
         if vrs.len() == values.len()
             && !self.enabled(LogCategory::Calls)
-            && dispatch!(&self.core, c => c.inputs_unchanged(vrs, values))
+            && dispatch!(&mut self.core, c => c.set_inputs_fast(vrs, values))
         {
             return Status::Ok;
         }

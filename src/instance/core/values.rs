@@ -218,13 +218,14 @@ where
         self.set_real_checked(vrs, values)
     }
 
-    /// Whether every value is that of a settable Real input or tunable parameter, bit for bit,
-    /// after initialization, where such a set changes nothing: the call of a master that sets
-    /// every connected input before every step, answered without the general path's setup.
-    /// The states admitted are those where `fmi2SetReal` is allowed, so a `true` here needs no
-    /// call-sequence check.
+    /// The call of a master that sets its connected inputs before every step, answered without
+    /// the general path's setup: `true` if every value is a finite value of a Real input, or of
+    /// a tunable parameter that it leaves unchanged (bit for bit), after initialization; then the
+    /// inputs are set as `set_real` sets them (an unchanged one changes nothing). `false`
+    /// changes nothing and leaves the call to `set_real`. The states admitted are those where
+    /// `fmi2SetReal` is allowed, so a `true` here needs no call-sequence check.
     #[inline]
-    pub fn inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+    pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
         use FmiState::*;
         let st = self.state;
         if !matches!(st, StepComplete | EventMode | ContinuousTimeMode) {
@@ -235,16 +236,31 @@ where
             FmuType::ModelExchange => st == EventMode,
         };
         let targets = variables::real_targets(self.system());
-        let (inputs, params) = (self.inputs.to_array(), &self.stage.params);
+        let mut inputs = self.inputs.to_array();
+        let params = &self.stage.params;
+        let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let current = match targets.get(vr as usize) {
-                Some(RealTarget::Input(i)) => inputs[i.index()],
-                Some(&RealTarget::Tunable(id)) if tunable_ok => params.value(id),
+                Some(RealTarget::Input(i)) if value.is_finite() => &mut inputs[i.index()],
+                Some(&RealTarget::Tunable(id)) if tunable_ok => {
+                    if params.value(id).to_bits() != value.to_bits() {
+                        return false;
+                    }
+                    continue;
+                }
                 _ => return false,
             };
             if current.to_bits() != value.to_bits() {
-                return false;
+                *current = value;
+                changed = true;
             }
+        }
+        if changed {
+            // As `apply_reals`: the state stays continuous, the integrator keeps its step size
+            // controller.
+            self.inputs = Inputs::from_array(inputs);
+            self.integrator.input_changed();
+            self.sync_input_signal();
         }
         true
     }
