@@ -444,34 +444,52 @@ fn logging_on_without_categories_logs_events_and_errors_but_not_calls() {
 /// point, where the integrator restarts with its step size, method and controller memory.
 /// Against the same coupled loop at `rel_tol = 1e-12`, the error stays within the global error
 /// target of the integrator (10 `rel_tol` of the signal ranges).
+/// A master's PID loop on beta in plant-only mode, 3 s at 1 kHz: the signals it reads before
+/// each step and the integrator's stats. `log_calls`: with the `logCalls` category on, every
+/// `set_real` takes the general path instead of the fast one for inputs.
+fn pid_loop(rel_tol: f64, log_calls: bool) -> (Vec<[f64; 7]>, Stats) {
+    let mut inst = instance(System::Beta, FmuType::CoSimulation);
+    if log_calls {
+        assert_eq!(inst.set_debug_logging(true, &["logCalls"]), Status::Ok);
+    }
+    assert_eq!(inst.set_real(&[VR_REL_TOL], &[rel_tol]), Status::Ok);
+    assert_eq!(
+        inst.set_boolean(&[VR_USE_INTERNAL_CONTROLLER], &[0]),
+        Status::Ok
+    );
+    assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    let mut k = [0.0; 3];
+    assert_eq!(inst.get_real(&TUNABLE, &mut k), Status::Ok);
+    let read = [VR_E, VR_E_B, VR_V_T, VR_V_B, VR_Z, VR_E_INT, VR_E_DOT];
+    let mut row = [0.0; 7];
+    let mut trace = Vec::new();
+    for s in 0..3000 {
+        assert_eq!(inst.get_real(&read, &mut row), Status::Ok);
+        trace.push(row);
+        let u = -(k[0] * row[0] + k[1] * row[5] + k[2] * row[6]);
+        assert_eq!(inst.set_real(&[VR_F_EXT], &[u]), Status::Ok);
+        assert_eq!(inst.do_step(s as f64 * 1e-3, 1e-3), Status::Ok);
+    }
+    (trace, stats(&inst))
+}
+
+/// The fast path of `set_real` for inputs sets them as the general path does: the same run
+/// bit for bit, the same steps.
+#[test]
+fn inputs_set_on_the_fast_path_give_the_general_paths_run() {
+    let (fast, st_fast) = pid_loop(1e-6, false);
+    let (general, st_general) = pid_loop(1e-6, true);
+    let bits = |t: &[[f64; 7]]| -> Vec<u64> { t.iter().flatten().map(|x| x.to_bits()).collect() };
+    assert!(bits(&fast) == bits(&general), "the runs differ");
+    assert_eq!(st_fast, st_general);
+}
+
 #[test]
 fn a_master_pid_loop_is_as_accurate_as_the_tolerance() {
-    let run = |rel_tol: f64| {
-        let mut inst = instance(System::Beta, FmuType::CoSimulation);
-        assert_eq!(inst.set_real(&[VR_REL_TOL], &[rel_tol]), Status::Ok);
-        assert_eq!(
-            inst.set_boolean(&[VR_USE_INTERNAL_CONTROLLER], &[0]),
-            Status::Ok
-        );
-        assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
-        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
-        assert_eq!(inst.exit_initialization_mode(), Status::Ok);
-        let mut k = [0.0; 3];
-        assert_eq!(inst.get_real(&TUNABLE, &mut k), Status::Ok);
-        let read = [VR_E, VR_E_B, VR_V_T, VR_V_B, VR_Z, VR_E_INT, VR_E_DOT];
-        let mut row = [0.0; 7];
-        let mut trace = Vec::new();
-        for s in 0..3000 {
-            assert_eq!(inst.get_real(&read, &mut row), Status::Ok);
-            trace.push(row);
-            let u = -(k[0] * row[0] + k[1] * row[5] + k[2] * row[6]);
-            assert_eq!(inst.set_real(&[VR_F_EXT], &[u]), Status::Ok);
-            assert_eq!(inst.do_step(s as f64 * 1e-3, 1e-3), Status::Ok);
-        }
-        (trace, stats(&inst))
-    };
-    let (x, st) = run(1e-6);
-    let (reference, _) = run(1e-12);
+    let (x, st) = pid_loop(1e-6, false);
+    let (reference, _) = pid_loop(1e-12, false);
     let mut worst = 0.0f64;
     for j in 0..6 {
         let col = |t: &[[f64; 7]]| t.iter().map(|r| r[j]).collect::<Vec<_>>();
