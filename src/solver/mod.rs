@@ -308,9 +308,10 @@ const H_LIMIT: f64 = 1e100;
 /// shorter (a master whose input changes at every 1 ms communication point, where Rodas5P
 /// proposes 3 to 10 ms). While on Rodas5P in [`Method::Auto`], such a step of at most half the
 /// proposed one is first tried with Rodas3 (order 3, two new right-hand side calls instead of
-/// seven): it is taken if its error estimate meets the same tolerance and no stage crossed a
-/// kink of `f`; else Rodas5P takes the step as before. A landing step leaves the proposed step
-/// size and the controller memory as they were: both belong to Rodas5P's steps.
+/// seven): it is taken if its error estimate meets the tolerance (held to a sixth of Rodas5P's
+/// share of it: the estimate is that of an order-2 solution) and no stage crossed a kink of
+/// `f`; else Rodas5P takes the step as before. A landing step leaves the proposed step size
+/// and the controller memory as they were: both belong to Rodas5P's steps.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator<const N: usize> {
     settings: Settings<N>,

@@ -31,12 +31,12 @@ const C41: f64 = 1.0;
 const C42: f64 = -1.0;
 const C43: f64 = -8.0 / 3.0;
 
-/// The local error estimate is held to this fraction of the user's tolerance, a quarter of
+/// The local error estimate is held to this fraction of the user's tolerance, a sixth of
 /// Rodas5P's: the estimate is that of the order-2 solution, and on very stiff friction (System
 /// beta with the stiff LuGre parameters of `benchmarks/scenarios.json`, its input changed at
 /// every 1 ms point) Rodas5P's fraction let the global error grow to 7e-6 at `rtol = 1e-6`,
-/// against 1.4e-6 with Rodas5P alone; at this fraction it is 1.8e-6.
-pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 20.0;
+/// against 1.45e-6 with Rodas5P alone; 1/20 gave 1.8e-6, this fraction gives Rodas5P's.
+pub(super) const LOCAL_TOL_FRACTION: f64 = 1.0 / 30.0;
 
 pub(super) struct Trial<const N: usize> {
     pub x1: SVector<f64, N>,
