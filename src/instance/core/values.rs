@@ -241,7 +241,7 @@ where
         let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
             let current = match targets.get(vr as usize) {
-                Some(RealTarget::Input(i)) if value.is_finite() => &mut inputs[i.index()],
+                Some(RealTarget::Input(i)) => &mut inputs[i.index()],
                 Some(&RealTarget::Tunable(id)) if tunable_ok => {
                     if params.value(id).to_bits() != value.to_bits() {
                         return false;
@@ -250,7 +250,11 @@ where
                 }
                 _ => return false,
             };
+            // The current value is finite: only a change needs the check.
             if current.to_bits() != value.to_bits() {
+                if !value.is_finite() {
+                    return false;
+                }
                 *current = value;
                 changed = true;
             }
