@@ -118,6 +118,13 @@ impl<const N: usize> Integrator<N> {
         self.jac.valid = false;
     }
 
+    /// The tolerances a method holds its local error estimate to: `fraction` of the user's.
+    #[inline]
+    pub(super) fn local_tol(&self, fraction: f64) -> (f64, SVector<f64, N>) {
+        let k = 1.0 / fraction;
+        (self.settings.rtol / k, self.settings.atol / k)
+    }
+
     pub(super) fn reset_controller(&mut self) {
         self.err_old = 1e-4;
         self.h_old = 0.0;

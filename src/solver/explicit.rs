@@ -17,8 +17,7 @@ impl<const N: usize> Integrator<N> {
             h_prop,
             t_end,
         } = *step;
-        let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
-        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+        let (rtol, atol) = self.local_tol(dopri5::LOCAL_TOL_FRACTION);
         let test = self.settings.method == Method::Auto
             && (self.stiff_hits > 0 || self.stats.steps.is_multiple_of(STIFF_SAMPLE));
         let stiffness = test.then_some(STIFF_H_LAMBDA);

@@ -30,8 +30,7 @@ impl<const N: usize> Integrator<N> {
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
         };
-        let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
-        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+        let (rtol, atol) = self.local_tol(rodas5p::LOCAL_TOL_FRACTION);
         let tr = rodas5p::trial(
             sys,
             self.tn,
@@ -78,8 +77,7 @@ impl<const N: usize> Integrator<N> {
         let Some(lu) = lu else {
             return false;
         };
-        let k = 1.0 / rodas3::LOCAL_TOL_FRACTION;
-        let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+        let (rtol, atol) = self.local_tol(rodas3::LOCAL_TOL_FRACTION);
         let tr = rodas3::trial(
             sys,
             self.tn,

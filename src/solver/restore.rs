@@ -227,8 +227,7 @@ impl<const N: usize> Integrator<N> {
         let x0 = &d.c[0];
         let (x1, f1, c) = match d.kind {
             StepKind::Explicit => {
-                let k = 1.0 / dopri5::LOCAL_TOL_FRACTION;
-                let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                let (rtol, atol) = self.local_tol(dopri5::LOCAL_TOL_FRACTION);
                 let tr = dopri5::trial(sys, d.t0, x0, k1, d.h, rtol, &atol, None);
                 (tr.x1, tr.k7, tr.dense)
             }
@@ -241,26 +240,25 @@ impl<const N: usize> Integrator<N> {
                         (sys.rhs(t1, x0) - k1) / (t1 - d.t0)
                     }
                 };
-                if d.kind == StepKind::Landing {
-                    let Some(lu) = iteration::factor(&jac, d.h, rodas3::GAMMA) else {
-                        return false;
-                    };
-                    let k = 1.0 / rodas3::LOCAL_TOL_FRACTION;
-                    let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
-                    let tr = rodas3::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
-                    let f1 = sys.rhs(self.tn, &tr.x1);
-                    let zero = SVector::<f64, N>::zeros();
-                    (tr.x1, f1, [*x0, tr.x1, zero, zero, zero])
+                let landing = d.kind == StepKind::Landing;
+                let (gamma, fraction) = if landing {
+                    (rodas3::GAMMA, rodas3::LOCAL_TOL_FRACTION)
                 } else {
-                    let Some(lu) = iteration::factor(&jac, d.h, rodas5p::GAMMA) else {
-                        return false;
-                    };
-                    let k = 1.0 / rodas5p::LOCAL_TOL_FRACTION;
-                    let (rtol, atol) = (self.settings.rtol / k, self.settings.atol / k);
+                    (rodas5p::GAMMA, rodas5p::LOCAL_TOL_FRACTION)
+                };
+                let Some(lu) = iteration::factor(&jac, d.h, gamma) else {
+                    return false;
+                };
+                let (rtol, atol) = self.local_tol(fraction);
+                let (x1, c) = if landing {
+                    let tr = rodas3::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
+                    let zero = SVector::<f64, N>::zeros();
+                    (tr.x1, [*x0, tr.x1, zero, zero, zero])
+                } else {
                     let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
-                    let f1 = sys.rhs(self.tn, &tr.x1);
-                    (tr.x1, f1, tr.dense)
-                }
+                    (tr.x1, tr.dense)
+                };
+                (x1, sys.rhs(self.tn, &x1), c)
             }
         };
         same(&x1, &self.xn)
