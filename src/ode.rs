@@ -21,6 +21,12 @@ pub trait OdeSystem<const N: usize> {
         None
     }
 
+    /// Rows `i` of the Jacobian that are unit vectors `e_j`, `j != i`, whatever the state
+    /// (`f_i = x_j + g(t)`: a position and its velocity, an integral and its integrand), with
+    /// no cycle among them. The Rosenbrock methods eliminate them first from their iteration
+    /// matrix, without a pivot search. The default, none, searches every pivot.
+    const UNIT_ROWS: &'static [usize] = &[];
+
     /// Which smooth piece of `f` the point `(t, x)` lies in: `f` must be smooth while the value
     /// stays the same and may have a kink where it changes (LuGre's `|v|` at `v = 0`). The
     /// integrators test a step whose stages see more than one piece more strictly, since their

@@ -288,6 +288,12 @@ impl<const N: usize> Stage<N> {
 }
 
 impl OdeSystem<4> for Alpha {
+    /// `q_t' = v_t`, `e_int' = q_t - r` (docs/MODEL.md Eq. (8)).
+    const UNIT_ROWS: &'static [usize] = &[
+        index_in(&ALPHA_STATES, StateVar::Qt),
+        index_in(&ALPHA_STATES, StateVar::Eint),
+    ];
+
     #[inline]
     fn rhs(&self, t: f64, x: &SVector<f64, 4>) -> SVector<f64, 4> {
         let (q_t, v_t, z, e_int) = (x[0], x[1], x[2], x[3]);
@@ -340,6 +346,13 @@ fn sign_piece(v: f64) -> u32 {
 }
 
 impl OdeSystem<6> for Beta {
+    /// `q_t' = v_t`, `q_b' = v_b`, `e_int' = q_t - r` (docs/MODEL.md Eq. (8)).
+    const UNIT_ROWS: &'static [usize] = &[
+        index_in(&BETA_STATES, StateVar::Qt),
+        index_in(&BETA_STATES, StateVar::Qb),
+        index_in(&BETA_STATES, StateVar::Eint),
+    ];
+
     #[inline]
     fn rhs(&self, t: f64, x: &SVector<f64, 6>) -> SVector<f64, 6> {
         let (q_t, q_b, v_t, v_b, z, e_int) = (x[0], x[1], x[2], x[3], x[4], x[5]);

@@ -25,7 +25,7 @@ impl<const N: usize> Integrator<N> {
         {
             return Ok(true);
         }
-        let lu = iteration::factor(&self.jac.jac, h, rodas5p::GAMMA);
+        let lu = iteration::factor(&self.jac.jac, h, rodas5p::GAMMA, S::UNIT_ROWS);
         self.stats.lu_decompositions += 1;
         let Some(lu) = lu else {
             return self.reject_non_finite(h, t_end);
@@ -72,7 +72,7 @@ impl<const N: usize> Integrator<N> {
     /// leaves everything but the counters as it was, for Rodas5P to take the step.
     fn step_landing<S: OdeSystem<N>>(&mut self, sys: &S, step: &Step) -> bool {
         let Step { h, t_new, .. } = *step;
-        let lu = iteration::factor(&self.jac.jac, h, rodas3::GAMMA);
+        let lu = iteration::factor(&self.jac.jac, h, rodas3::GAMMA, S::UNIT_ROWS);
         self.stats.lu_decompositions += 1;
         let Some(lu) = lu else {
             return false;

@@ -246,7 +246,7 @@ impl<const N: usize> Integrator<N> {
                 } else {
                     (rodas5p::GAMMA, rodas5p::LOCAL_TOL_FRACTION)
                 };
-                let Some(lu) = iteration::factor(&jac, d.h, gamma) else {
+                let Some(lu) = iteration::factor(&jac, d.h, gamma, S::UNIT_ROWS) else {
                     return false;
                 };
                 let (rtol, atol) = self.local_tol(fraction);

@@ -113,7 +113,7 @@ mod tests {
     ) -> (SVector<f64, N>, f64) {
         let f0 = sys.rhs(t, x);
         let f_t = sys.time_derivative(t, x).expect("analytic");
-        let lu = factor(&sys.jacobian(t, x), h, GAMMA).expect("regular");
+        let lu = factor(&sys.jacobian(t, x), h, GAMMA, S::UNIT_ROWS).expect("regular");
         let atol = SVector::<f64, N>::repeat(1.0);
         let tr = trial(sys, t, x, &f0, &f_t, &lu, h, 0.0, &atol);
         // With rtol 0 and atol 1 the error norm is the RMS of U_4.
