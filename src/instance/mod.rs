@@ -313,8 +313,22 @@ impl Instance {
         }
     }
 
+    /// Whether `f` may be called now (its interface type and the instance's state): the
+    /// call-sequence check without its messages.
+    #[inline]
+    fn callable(&self, f: &Func) -> bool {
+        let kind_ok = match self.core.fmu_type() {
+            FmuType::ModelExchange => f.me,
+            FmuType::CoSimulation => f.cs,
+        };
+        kind_ok && f.mask & self.state().bit() != 0
+    }
+
     /// The call-sequence check. Not formatting anything unless it fails.
     fn check(&self, f: &Func) -> Result<(), Status> {
+        if self.callable(f) {
+            return Ok(());
+        }
         let kind_ok = match self.core.fmu_type() {
             FmuType::ModelExchange => f.me,
             FmuType::CoSimulation => f.cs,
@@ -453,6 +467,16 @@ impl Instance {
     // ----- values --------------------------------------------------------------------------
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        // A rejected read is repeated on the general path, which logs why.
+        if let Some(Ok(())) = self.get_real_quick(&func::GET_REAL, vrs, out) {
+            return Status::Ok;
+        }
+        self.get_real_general(vrs, out)
+    }
+
+    /// Out of line, so that the fast path's frame stays small.
+    #[inline(never)]
+    fn get_real_general(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         self.run(&func::GET_REAL, |c| {
             dispatch!(c, c => c.get_real(vrs, out)).map(|_| None)
         })
@@ -485,6 +509,12 @@ impl Instance {
         {
             return Status::Ok;
         }
+        self.set_real_general(vrs, values)
+    }
+
+    /// Out of line, so that the fast path's frame stays small.
+    #[inline(never)]
+    fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         self.run(
             &func::SET_REAL,
             |c| dispatch!(c, c => c.set_real(vrs, values)),
@@ -692,9 +722,48 @@ impl Instance {
         self.step_as(&func::DO_STEP, tc, h)
     }
 
+    /// `Core::get_real` (a read of states only in a tighter loop) without the general path's
+    /// entry, when no call log is asked for and the call is allowed now (both versions; `f`
+    /// names the function); `None`: not taken.
+    #[inline]
+    fn get_real_quick(
+        &mut self,
+        f: &Func,
+        vrs: &[u32],
+        out: &mut [f64],
+    ) -> Option<Result<(), Rejected>> {
+        if vrs.len() != out.len() || self.enabled(LogCategory::Calls) || !self.callable(f) {
+            return None;
+        }
+        if dispatch!(&self.core, c => c.get_states(vrs, out)) {
+            return Some(Ok(()));
+        }
+        Some(self.get_real_core(vrs, out))
+    }
+
+    /// Out of line, so that the states' loop keeps a small frame.
+    #[inline(never)]
+    fn get_real_core(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
+        dispatch!(&mut self.core, c => c.get_real(vrs, out))
+    }
+
     /// One communication step (both versions; `f` names the function).
     #[inline]
     fn step_as(&mut self, f: &Func, tc: f64, h: f64) -> Status {
+        // A step served from the last integrator step's dense output (the common case of a
+        // master's grid) without the general path's entry; only a call log needs that.
+        if !self.enabled(LogCategory::Calls)
+            && self.callable(f)
+            && dispatch!(&mut self.core, c => c.step_within_dense(tc, h))
+        {
+            return Status::Ok;
+        }
+        self.step_general(f, tc, h)
+    }
+
+    /// Out of line, so that the fast path's frame stays small.
+    #[inline(never)]
+    fn step_general(&mut self, f: &Func, tc: f64, h: f64) -> Status {
         self.run(f, |c| dispatch!(c, c => c.do_step(tc, h)).map(|_| None))
     }
 

@@ -331,6 +331,10 @@ impl Instance {
     /// fmi2GetReal's); `time` and the FMI 3.0 wording of a type error are worked out only when
     /// it refuses.
     pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        // A rejected read is repeated on the general path below, which also reads the time.
+        if let Some(Ok(())) = self.get_real_quick(&func3::GET_FLOAT64, vrs, out) {
+            return Status::Ok;
+        }
         let sys = self.system();
         self.run(&func3::GET_FLOAT64, |c| {
             Self::check_count(vrs.len(), out.len())?;

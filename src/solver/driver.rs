@@ -88,6 +88,39 @@ impl<const N: usize> Integrator<N> {
         Ok(())
     }
 
+    /// Whether a point after `t()` could be served from the last step's dense output (no
+    /// restart pending, `f` known): the precondition of [`Self::serve_within`].
+    #[inline]
+    pub fn may_serve(&self) -> bool {
+        !self.restart && self.f_valid && self.dense.is_some() && self.t < self.tn
+    }
+
+    /// `integrate_to(t_end)` when [`Self::may_serve`] holds, `t < t_end <= tn` and the state
+    /// there is finite: the point from dense output, with the same result and statistics,
+    /// without the rest of its entry. `false` changes nothing.
+    #[inline]
+    pub fn serve_within(&mut self, t_end: f64) -> bool {
+        debug_assert!(self.may_serve());
+        if !(t_end > self.t && t_end <= self.tn) {
+            return false;
+        }
+        let Some(d) = &self.dense else {
+            return false;
+        };
+        let x = if t_end == self.tn {
+            self.xn
+        } else {
+            d.eval(t_end)
+        };
+        if !finite(&x) {
+            return false;
+        }
+        self.x = x;
+        self.t = t_end;
+        self.stats.served_from_dense_output += 1;
+        true
+    }
+
     /// The state at `t_end <= tn` from the last step's dense output, if there is one; `stepped`:
     /// whether this call took a step (else the point counts as served from dense output).
     #[inline]

@@ -8,38 +8,76 @@ where
 {
     // ----- Co-Simulation -------------------------------------------------------------------
 
-    /// One communication step to exactly `tc + h`. No allocation unless it fails.
-    pub fn do_step(&mut self, tc: f64, h: f64) -> Result<(), Rejected> {
-        if !(h > 0.0 && h.is_finite()) {
-            return Err(format!(
-                "communicationStepSize = {h}: allowed is a finite value > 0"
-            ));
+    /// The end `tc + h` of a communication step, after the checks of its arguments (the
+    /// message is formatted only when one fails).
+    #[inline(always)]
+    fn step_end(&self, tc: f64, h: f64) -> Result<f64, BadStep> {
+        // Comparisons rather than `is_finite` (which compiles to integer tests of the bits);
+        // a NaN fails every one.
+        if !(h > 0.0 && h < f64::INFINITY) {
+            return Err(BadStep::Size);
         }
         let tol = TIME_RTOL * self.time.abs().max(h);
-        if !tc.is_finite() || (tc - self.time).abs() > tol {
-            return Err(format!(
-                "currentCommunicationPoint = {tc} does not match the FMU's time {} \
-                 (allowed difference {tol:e})",
-                self.time
-            ));
+        if !(tc.abs() < f64::INFINITY && (tc - self.time).abs() <= tol) {
+            return Err(BadStep::Point { tol });
         }
         // The step ends on the importer's clock, `tc + h`: summing step sizes here would drift
         // from it (1e-12 relative after 1e5 steps of 1 ms). `tc` equals the FMU's time within
         // the tolerance, so a restored state fed the same `tc` continues identically.
         let t_end = tc + h;
         if t_end <= self.time {
-            return Err(format!(
+            return Err(BadStep::Resolution);
+        }
+        match self.stop_time {
+            Some(stop) if t_end > stop + TIME_RTOL * stop.abs().max(h) => {
+                Err(BadStep::PastStop { t_end, stop })
+            }
+            _ => Ok(t_end),
+        }
+    }
+
+    #[cold]
+    fn bad_step(&self, e: BadStep, tc: f64, h: f64) -> Rejected {
+        match e {
+            BadStep::Size => format!("communicationStepSize = {h}: allowed is a finite value > 0"),
+            BadStep::Point { tol } => format!(
+                "currentCommunicationPoint = {tc} does not match the FMU's time {} \
+                 (allowed difference {tol:e})",
+                self.time
+            ),
+            BadStep::Resolution => format!(
                 "communicationStepSize = {h} is below the time resolution at t = {}",
                 self.time
-            ));
+            ),
+            BadStep::PastStop { t_end, stop } => format!(
+                "step to t = {t_end} ends past stopTime = {stop} set in fmi2SetupExperiment"
+            ),
         }
-        if let Some(stop) = self.stop_time {
-            if t_end > stop + TIME_RTOL * stop.abs().max(h) {
-                return Err(format!(
-                    "step to t = {t_end} ends past stopTime = {stop} set in fmi2SetupExperiment"
-                ));
-            }
+    }
+
+    /// `do_step` when its end lies within the integrator's last step and nothing was set since
+    /// (a master's grid finer than the steps): the same checks and result without the general
+    /// path's entry. `false` changes nothing and leaves the call to `do_step` (which also
+    /// reports what the checks refused). The caller has checked the call sequence.
+    #[inline]
+    pub fn step_within_dense(&mut self, tc: f64, h: f64) -> bool {
+        if self.dirty || self.slopes != Inputs::default() || !self.integrator.may_serve() {
+            return false;
         }
+        let Ok(t_end) = self.step_end(tc, h) else {
+            return false;
+        };
+        if !self.integrator.serve_within(t_end) {
+            return false;
+        }
+        self.x = self.integrator.state();
+        self.step_done(t_end);
+        true
+    }
+
+    /// One communication step to exactly `tc + h`. No allocation unless it fails.
+    pub fn do_step(&mut self, tc: f64, h: f64) -> Result<(), Rejected> {
+        let t_end = self.step_end(tc, h).map_err(|e| self.bad_step(e, tc, h))?;
         if self.dirty {
             self.sync_input_signal();
             self.integrator.invalidate();
@@ -68,11 +106,17 @@ where
             self.slopes = Inputs::default();
             self.dirty = true;
         }
+        self.step_done(t_end);
+        Ok(())
+    }
+
+    /// The time and the held inputs at the end of an accepted communication step.
+    #[inline]
+    fn step_done(&mut self, t_end: f64) {
         self.time = t_end;
         self.last_successful_time = t_end;
         self.stage.input.t0 = t_end;
         self.stage.input.value = self.inputs;
-        Ok(())
     }
 
     pub fn set_input_derivatives(
@@ -153,4 +197,16 @@ where
         }
         Ok(())
     }
+}
+
+/// What [`Core::step_end`] refused.
+enum BadStep {
+    /// `h` not finite or not positive.
+    Size,
+    /// `tc` not the FMU's time within `tol`.
+    Point { tol: f64 },
+    /// `tc + h` not after the FMU's time.
+    Resolution,
+    /// `tc + h` past the stop time.
+    PastStop { t_end: f64, stop: f64 },
 }

@@ -41,6 +41,21 @@ where
         }
     }
 
+    /// `get_real` when every reference is a state with a finite value (a master reading the
+    /// states after each step): the same values in a tighter loop. `false` leaves the call to
+    /// `get_real` (`out` may be partly written).
+    #[inline]
+    pub fn get_states(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        let system = self.system();
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            match variables::state_index(system, vr).and_then(|i| self.x.get(i)) {
+                Some(&x) if x.is_finite() => *o = x,
+                _ => return false,
+            }
+        }
+        true
+    }
+
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
         let mut outputs = None;
         let mut derivs = None;
