@@ -467,11 +467,11 @@ int main(int argc, char **argv) {
     printf("{\"times\": [");
     for (size_t i = 0; i < runs; i++)
         printf("%s%.9e", i ? ", " : "", times[i]);
-    printf("], \"n_out\": %zu, \"n_states\": %zu, \"steps\": %ld, \"rhs_calls\": %ld, "
+    printf("], \"sundials\": \"%s\", \"n_out\": %zu, \"n_states\": %zu, \"steps\": %ld, \"rhs_calls\": %ld, "
            "\"cvode_rhs_evals\": %ld, \"dq_rhs_evals\": %ld, \"jac_evals\": %ld, "
            "\"fmu_jac_calls\": %ld, \"dirder_calls\": %ld, \"lin_setups\": %ld, "
            "\"nonlin_iters\": %ld, \"nonlin_conv_fails\": %ld, \"err_test_fails\": %ld}\n",
-           n_out, cfg.n, st.steps, run.rhs_calls, st.rhs_evals, st.lin_rhs_evals, st.jac_evals,
+           SUNDIALS_VERSION, n_out, cfg.n, st.steps, run.rhs_calls, st.rhs_evals, st.lin_rhs_evals, st.jac_evals,
            run.jac_calls, run.dirder_calls, st.lin_setups, st.nonlin_iters, st.nonlin_conv_fails,
            st.err_test_fails);
     free(times);
