@@ -5,7 +5,9 @@ Error: on the 1 ms output grid, for each signal of {e = q_t - r, e_b = q_b - r (
 v_b (beta), z, e_int}, max |x - x_ref| divided by the range (max - min) of that signal in the
 reference; the reported error is the largest over signals and times. Runs on the 0.1 ms grid are
 compared at every 10th point. Runs to t_end only (no output) take the error of the same
-configuration's 1 ms run (same steps: dense output does not cut steps).
+configuration's 1 ms run (same steps: dense output does not cut steps), except CVODE's (i), whose
+first step depends on the first output time: its runs to t_end only are measured on an untimed
+run with the same steps, sampled on the 1 ms grid.
 """
 
 import json
@@ -130,6 +132,66 @@ def ok(b):
     return "**holds**" if b else "**does not hold**"
 
 
+def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
+    """Ours (b on a grid, a to t_end only) against native CVODE (i) at equal or smaller error."""
+    if not pick(group="i"):
+        return
+    h_ref = cfg["output_step"]
+    w("## Ours against native CVODE (i) at equal or smaller error")
+    w("")
+    w("Ours: b, the FMU in Co-Simulation through the native loop, at each of its tolerances, on the 1 ms and "
+      "0.1 ms grids; to t_end only (b has no such run) a, the Rust API auto, the integrator inside b's "
+      "fmi2DoStep. CVODE: the fastest of its runs on the same grid, either Jacobian and any rtol of its "
+      "ladder, whose error is <= ours (the rule of the targets below: the same error measure against the "
+      "same reference, with a margin of 1e-7 relative); when none is that accurate, the fastest run, flagged "
+      "'less accurate' (the ratio is then a lower bound). Ratio = CVODE's median / ours.")
+    w("")
+    w("| scenario | output | ours | rtol | median | error | CVODE at equal or smaller error | rtol | median | "
+      "error | CVODE / ours |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|")
+    picked = []
+    for name in scen:
+        for h in (h_ref, h_ref / 10, 0.0):
+            for rtol in cfg["rtols"]:
+                ours = (pick(group="a", runner="Rust API auto", sc=name, rtol=rtol, h=h) if h == 0
+                        else pick(group="b", sc=name, rtol=rtol, h=h))
+                if not ours or not timed(ours[0]):
+                    continue
+                o = ours[0]
+                c, eq_err = fastest_at_error(pick(group="i", sc=name, h=h), o["error"])
+                if c is None:
+                    w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | "
+                      f"{fmt_e(o['error'])} | no CVODE run | | | | |")
+                    continue
+                picked.append(c)
+                jac = c["runner"].split(", ")[-1]
+                w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | "
+                  f"{fmt_e(o['error'])} | {jac}{'' if eq_err else ' (less accurate)'} | {c['rtol']:g} | "
+                  f"{fmt_t(c['median_s'])} | {fmt_e(c['error'])} | {c['median_s'] / o['median_s']:.3g} |")
+    w("")
+    if not picked:
+        return
+    w("Where CVODE's time goes, for the runs picked above: steps, fmi2GetDerivatives calls, Jacobians (with "
+      "the FMU Jacobian one fmi2GetDirectionalDerivative call per state each), LU factorizations (CVODE's "
+      "linear solver setups), Newton iterations and convergence failures, error test failures, and the "
+      "median time per step (output and instantiation included).")
+    w("")
+    w("| scenario | output | CVODE run | rtol | steps | rhs evals | Jacobians | LU | Newton iters | conv fails | "
+      "err test fails | per step |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    seen = set()
+    for c in picked:
+        key = (c["scenario"], c["h_out"], c["runner"], c["rtol"])
+        if key in seen:
+            continue
+        seen.add(key)
+        w(f"| {c['scenario']} | {fmt_out(c['h_out'])} | {c['runner'].split(', ')[-1]} | {c['rtol']:g} | "
+          f"{fmt_i(c['steps'])} | {fmt_i(c['rhs_evals'])} | {fmt_i(c['jac_evals'])} | {fmt_i(c.get('lin_setups'))} | "
+          f"{fmt_i(c.get('nonlin_iters'))} | {fmt_i(c.get('nonlin_conv_fails'))} | {fmt_i(c.get('err_test_fails'))} | "
+          f"{fmt_t(c['median_s'] / c['steps']) if c['steps'] else '-'} |")
+    w("")
+
+
 def main():
     cfg = common.load_config()
     h_ref = cfg["output_step"]
@@ -149,14 +211,17 @@ def main():
     for r in recs:
         r["error"] = float("nan")
         sc = scen.get(r["scenario"])
-        if sc is None or r["scenario"] not in refs or not r.get("traj") or r["h_out"] == 0:
+        # A run to t_end only is measured on its own trajectory when it has one on a grid
+        # (`traj_h`); otherwise below, on its 1 ms twin.
+        h = r.get("traj_h") or r["h_out"]
+        if sc is None or r["scenario"] not in refs or not r.get("traj") or h == 0:
             continue
         try:
-            r["error"] = error(read(r["traj"], r["n_states"]), refs[r["scenario"]], sc, r["h_out"], h_ref)
+            r["error"] = error(read(r["traj"], r["n_states"]), refs[r["scenario"]], sc, h, h_ref)
         except (OSError, ValueError):
             pass
     for r in recs:
-        if r["h_out"] == 0:
+        if r["h_out"] == 0 and not r.get("traj_h"):
             twin = [q for q in recs if q["group"] == r["group"] and q["runner"] == r["runner"]
                     and q["scenario"] == r["scenario"] and q["rtol"] == r["rtol"] and q["h_out"] == h_ref]
             if twin:
@@ -205,8 +270,9 @@ def main():
     w("invocation on the same machine.")
     w("")
     w(f"- Machine: {info['cpu']}, {info['cores']} cores; load average at report time {info['load']}; {info['os']}")
+    sundials = next((r["sundials"] for r in recs if r.get("sundials")), None)
     w(f"- Versions: {info['rustc']}; Python {info['python']}; NumPy {info['numpy']}; SciPy {info['scipy']}; "
-      f"FMPy {info['fmpy']}; diffsol {info['diffsol']}")
+      f"FMPy {info['fmpy']}; diffsol {info['diffsol']}" + (f"; SUNDIALS {sundials}" if sundials else ""))
     w(f"- Date: {info['date']}; commit {info['commit']}")
     w(f"- Timing: median wall time over >= {common.reps()} runs (Rust runners: one warm-up, then at least "
       f"{common.reps()} runs and more up to 0.3 s; Python runners: SciPy's runs to t_end only continue up to "
@@ -237,6 +303,19 @@ def main():
     w("- f: diffsol (nalgebra dense LU) with the model's rhs and analytic Jacobian through `OdeBuilder::rhs_implicit` "
       "(the Jacobian-vector product J(x) v); BDF, ESDIRK34, TR-BDF2, Tsit45; `solve_dense` on the 1 ms grid or "
       "stepping to t_end; each on a ladder of rtol 1e-6 to 1e-10, as LSODA.")
+    w("- i: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen by a native C "
+      "Model Exchange master (`benchmarks/cvode/cvode_me.c`, driven by `benchmarks/python/cvode_runs.py`) on "
+      "SUNDIALS CVODE: BDF, Newton, dense direct linear solver (SUNDenseMatrix + SUNLinSol_Dense), the Jacobian "
+      "from fmi2GetDirectionalDerivative (one call per column; 'FMU Jacobian') or CVODE's difference quotients "
+      "('DQ Jacobian'), atol_i = rtol * fmi2GetNominalsOfContinuousStates, stop time t_end; the models have no "
+      "event indicators and no time events. Per run, timed inside the C program (CLOCK_MONOTONIC, one warm-up, "
+      "then as the Rust runners): fmi2Instantiate, SetReal (the scenario's parameters, as b), SetupExperiment, "
+      "Enter/ExitInitializationMode, NewDiscreteStates, EnterContinuousTimeMode, CVODE's setup, CVode to each "
+      "output point (CV_NORMAL) or once to t_end, Terminate/FreeInstance. rhs evals = fmi2GetDerivatives "
+      "calls (the difference quotients' included), jac/LU = Jacobian evaluations. On the ladder `cvode_rtols` "
+      "of scenarios.json. A run to t_end only starts with a larger step than a run on a grid (CVODE's first "
+      "step depends on the first output time), so its error comes from an untimed run with the same steps "
+      "sampled on the 1 ms grid.")
     w("- Tolerances: every adaptive method gets the same rtol and atol_i = rtol * nominal_i "
       "(1 mm, 10 mm/s, f_C/sigma_0 for z, 1 mm s).")
     rname = next(iter(ref_info.values()))["runner"] if ref_info else "n/a"
@@ -263,7 +342,7 @@ def main():
     w("")
     w("Speed-up = time of the fastest SciPy run with t_eval at 1 kHz (any tolerance) / time of the row.")
     w("")
-    order = {"a": 0, "b": 1, "c": 2, "d": 3, "e": 4, "f": 5}
+    order = {"a": 0, "b": 1, "c": 2, "d": 3, "e": 4, "f": 5, "i": 6}
     for name, sc in scen.items():
         rows = pick(sc=name)
         if not rows:
@@ -286,6 +365,8 @@ def main():
             w(f"| {r['group']} | {r['runner']} | {r['rtol']:g} | {fmt_out(r['h_out'])} | {t} | {len(r['times'])} | "
               f"{fmt_i(r['steps'])} | {fmt_i(r['rhs_evals'])} | {fmt_i(r['jac_evals'])} | {fmt_e(r['error'])} | {sp_ratio} |")
         w("")
+
+    cvode_table(w, scen, cfg, pick, timed, fastest_at_error)
 
     # targets
     w("## Targets")
