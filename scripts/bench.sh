@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Side-by-side benchmark: our integrator (Rust API), our FMU through a native C loop, FMPy CS,
-# FMPy ME + CVode, SciPy solve_ivp and diffsol on the same scenarios; writes BENCHMARKS.md.
+# FMPy ME + CVode, SciPy solve_ivp, diffsol and our FMU's Model Exchange interface under native
+# SUNDIALS CVODE on the same scenarios; writes BENCHMARKS.md.
 #
 #   bash scripts/bench.sh            default run (about 10 minutes on 2 cores)
 #   bash scripts/bench.sh --profile  also profiles (b) with callgrind (adds a few minutes)
@@ -9,7 +10,10 @@
 # tolerance for every SciPy method), BENCH_SCENARIOS=a,b (only these), BENCH_SLOW_S (default 5),
 # BENCH_LIMIT_S (default 30), BENCH_VENV (default .venv-bench), BENCH_SKIP=e,f (skip groups;
 # g is the masters that set values before every step, `fmu_cs_native --masters`; h the FMI 3.0
-# library against the FMI 2.0 one in the native loop, `fmu3_vs_fmu2`).
+# library against the FMI 2.0 one in the native loop, `fmu3_vs_fmu2`; i the native C Model
+# Exchange master on CVODE, benchmarks/cvode/cvode_me.c, which needs Debian's libsundials-dev:
+# installed with apt-get when missing, sudo when not root, and compiled here with cc, outside
+# the Cargo workspace).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -23,6 +27,7 @@ mkdir -p "$OUT/results"
 rm -f "$OUT"/results/*.json "$OUT"/masters.md
 
 step() { echo; echo "== [$((SECONDS / 60))m$((SECONDS % 60))s] $*"; }
+run_group() { [[ "$SKIP" != *",$1,"* ]]; }
 
 step "Python environment ($VENV)"
 if [[ ! -x "$VENV/bin/python" ]]; then
@@ -35,6 +40,18 @@ step "Build: FMUs (fmu-build) and the benchmark runners (release)"
 cargo run --release -q -p fmu-build
 cargo build --release -q -p benchmarks --bins --example diffsol_runs
 BIN=$ROOT/target/release
+
+if run_group i; then
+  step "SUNDIALS CVODE (libsundials-dev) and the native Model Exchange master"
+  if [[ ! -f /usr/include/cvode/cvode.h ]] || ! ldconfig -p | grep -q 'libsundials_cvode\.so '; then
+    SUDO=""
+    if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+    $SUDO apt-get update
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y libsundials-dev
+  fi
+  cc -O2 -std=c11 -Wall -Wextra -o "$OUT/cvode_me" benchmarks/cvode/cvode_me.c \
+    -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -ldl -lm
+fi
 
 step "Extract the FMUs to $OUT/fmu"
 "$PY" - "$OUT/fmu" <<'PYEOF'
@@ -50,13 +67,13 @@ PYEOF
 step "Reference (our implicit method, rtol 1e-11)"
 "$BIN/reference"
 
-run_group() { [[ "$SKIP" != *",$1,"* ]]; }
 cd benchmarks/python
 if run_group a; then step "a: Rust API"; "$BIN/rust_api"; fi
 if run_group b; then step "b: FMU Co-Simulation, native C loop (dlopen)"; "$BIN/fmu_cs_native"; fi
 if run_group g; then step "g: masters setting values before every doStep (beta)"; "$BIN/fmu_cs_native" --masters; fi
 if run_group h; then step "h: FMI 3.0 against FMI 2.0, native C loop at 1 kHz"; "$BIN/fmu3_vs_fmu2"; fi
 if run_group f; then step "f: diffsol"; "$BIN/examples/diffsol_runs"; fi
+if run_group i; then step "i: native CVODE, Model Exchange (dlopen)"; BENCH_CVODE_ME="$OUT/cvode_me" "$PY" cvode_runs.py; fi
 if run_group c; then step "c: FMPy Co-Simulation"; "$PY" fmpy_runs.py c; fi
 if run_group d; then step "d: FMPy Model Exchange + CVode"; "$PY" fmpy_runs.py d; fi
 if run_group e; then step "e: SciPy solve_ivp"; "$PY" scipy_runs.py; fi
