@@ -13,13 +13,13 @@
  *            [--traj FILE] [--sample H]
  *
  * --h-out 0 integrates to t_end in one CVode call (no output grid); --sample H then adds one
- * untimed run with the same steps that samples them on the grid of step H, for the error. The library is loaded once;
- * each timed run instantiates, sets the parameters, initializes, integrates and frees, as the
- * Co-Simulation loop of group b does. Runs: one warm-up, then at least N and, for fast cases,
- * more until 0.3 s have been spent (at most 1000), as benchmarks::time_runs. The states of every
- * output point (the start included) of the last run (or of the sampled run) go to FILE as raw
- * little-endian f64 rows.
- * Prints one JSON object: the wall times (CLOCK_MONOTONIC) and the counts of the last run.
+ * untimed run with the same steps that samples them on the grid of step H, for the error.
+ * The library is loaded once; each timed run instantiates, sets the parameters, initializes,
+ * integrates and frees, as the Co-Simulation loop of group b does. Runs: one warm-up, then at
+ * least N and, for fast cases, more until 0.3 s have been spent (at most 1000), as
+ * benchmarks::time_runs. The states of every output point (the start included) of the last run
+ * (or of the sampled run) go to FILE as raw little-endian f64 rows. Prints one JSON object:
+ * the wall times (CLOCK_MONOTONIC) and the counts of the last run.
  *
  * The models have no event indicators and no time events; the master checks that and stops
  * otherwise, rather than handling events it cannot test.
@@ -467,13 +467,14 @@ int main(int argc, char **argv) {
     printf("{\"times\": [");
     for (size_t i = 0; i < runs; i++)
         printf("%s%.9e", i ? ", " : "", times[i]);
-    printf("], \"sundials\": \"%s\", \"n_out\": %zu, \"n_states\": %zu, \"steps\": %ld, \"rhs_calls\": %ld, "
-           "\"cvode_rhs_evals\": %ld, \"dq_rhs_evals\": %ld, \"jac_evals\": %ld, "
-           "\"fmu_jac_calls\": %ld, \"dirder_calls\": %ld, \"lin_setups\": %ld, "
-           "\"nonlin_iters\": %ld, \"nonlin_conv_fails\": %ld, \"err_test_fails\": %ld}\n",
-           SUNDIALS_VERSION, n_out, cfg.n, st.steps, run.rhs_calls, st.rhs_evals, st.lin_rhs_evals, st.jac_evals,
-           run.jac_calls, run.dirder_calls, st.lin_setups, st.nonlin_iters, st.nonlin_conv_fails,
-           st.err_test_fails);
+    printf("], \"sundials\": \"%s\", \"n_out\": %zu, \"n_states\": %zu, \"steps\": %ld, "
+           "\"rhs_calls\": %ld, \"cvode_rhs_evals\": %ld, \"dq_rhs_evals\": %ld, "
+           "\"jac_evals\": %ld, \"fmu_jac_calls\": %ld, \"dirder_calls\": %ld, "
+           "\"lin_setups\": %ld, \"nonlin_iters\": %ld, \"nonlin_conv_fails\": %ld, "
+           "\"err_test_fails\": %ld}\n",
+           SUNDIALS_VERSION, n_out, cfg.n, st.steps, run.rhs_calls, st.rhs_evals,
+           st.lin_rhs_evals, st.jac_evals, run.jac_calls, run.dirder_calls, st.lin_setups,
+           st.nonlin_iters, st.nonlin_conv_fails, st.err_test_fails);
     free(times);
     free(out);
     SUNContext_Free(&ctx);
