@@ -13,7 +13,9 @@
 # library against the FMI 2.0 one in the native loop, `fmu3_vs_fmu2`; i the native C Model
 # Exchange master on CVODE, benchmarks/cvode/cvode_me.c, which needs Debian's libsundials-dev:
 # installed with apt-get when missing, sudo when not root, and compiled here with cc, outside
-# the Cargo workspace).
+# the Cargo workspace). BENCH_SUNDIALS=DIR compiles (i) against the SUNDIALS installed under
+# DIR (DIR/include, DIR/lib) instead: Debian 12's libsundials 6.4.1 is built without
+# optimization (its code is -O0): the same runs take 2.5-5x as long as with an -O2 build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -42,14 +44,21 @@ cargo build --release -q -p benchmarks --bins --example diffsol_runs
 BIN=$ROOT/target/release
 
 if run_group i; then
-  step "SUNDIALS CVODE (libsundials-dev) and the native Model Exchange master"
-  if [[ ! -f /usr/include/cvode/cvode.h ]] || ! ldconfig -p | grep -q 'libsundials_cvode\.so '; then
-    SUDO=""
-    if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
-    $SUDO apt-get update
-    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y libsundials-dev
+  step "SUNDIALS CVODE and the native Model Exchange master"
+  SUNDIALS_FLAGS=()
+  if [[ -n ${BENCH_SUNDIALS:-} ]]; then
+    SUNDIALS_FLAGS=(-I"$BENCH_SUNDIALS/include" -L"$BENCH_SUNDIALS/lib" -Wl,-rpath,"$BENCH_SUNDIALS/lib")
+    export BENCH_SUNDIALS_BUILD="$BENCH_SUNDIALS"
+  else
+    if [[ ! -f /usr/include/cvode/cvode.h ]] || ! ldconfig -p | grep -q 'libsundials_cvode\.so '; then
+      SUDO=""
+      if [[ $(id -u) -ne 0 ]]; then SUDO="sudo"; fi
+      $SUDO apt-get update
+      $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y libsundials-dev
+    fi
+    export BENCH_SUNDIALS_BUILD="Debian libsundials-dev $(dpkg-query -W -f '${Version}' libsundials-dev 2>/dev/null)"
   fi
-  cc -O2 -std=c11 -Wall -Wextra -o "$OUT/cvode_me" benchmarks/cvode/cvode_me.c \
+  cc -O2 -std=c11 -Wall -Wextra "${SUNDIALS_FLAGS[@]}" -o "$OUT/cvode_me" benchmarks/cvode/cvode_me.c \
     -lsundials_cvode -lsundials_nvecserial -lsundials_sunmatrixdense -lsundials_sunlinsoldense -ldl -lm
 fi
 

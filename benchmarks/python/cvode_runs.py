@@ -109,6 +109,7 @@ def main():
                         jac_evals=out.pop("jac_evals"),
                         best_s=min(times),
                         note="dlopen of the shipped .so; CVODE BDF + dense LU, " + runner.split(", ")[1],
+                        sundials_build=os.environ.get("BENCH_SUNDIALS_BUILD", "n/a"),
                         **out,
                     )
                     if h == 0:

@@ -270,9 +270,10 @@ def main():
     w("invocation on the same machine.")
     w("")
     w(f"- Machine: {info['cpu']}, {info['cores']} cores; load average at report time {info['load']}; {info['os']}")
-    sundials = next((r["sundials"] for r in recs if r.get("sundials")), None)
+    sundials = next((f"; SUNDIALS {r['sundials']} ({r.get('sundials_build', 'n/a')})" for r in recs
+                     if r.get("sundials")), "")
     w(f"- Versions: {info['rustc']}; Python {info['python']}; NumPy {info['numpy']}; SciPy {info['scipy']}; "
-      f"FMPy {info['fmpy']}; diffsol {info['diffsol']}" + (f"; SUNDIALS {sundials}" if sundials else ""))
+      f"FMPy {info['fmpy']}; diffsol {info['diffsol']}{sundials}")
     w(f"- Date: {info['date']}; commit {info['commit']}")
     w(f"- Timing: median wall time over >= {common.reps()} runs (Rust runners: one warm-up, then at least "
       f"{common.reps()} runs and more up to 0.3 s; Python runners: SciPy's runs to t_end only continue up to "
@@ -315,7 +316,9 @@ def main():
       "calls (the difference quotients' included), jac/LU = Jacobian evaluations. On the ladder `cvode_rtols` "
       "of scenarios.json. A run to t_end only starts with a larger step than a run on a grid (CVODE's first "
       "step depends on the first output time), so its error comes from an untimed run with the same steps "
-      "sampled on the 1 ms grid.")
+      "sampled on the 1 ms grid. Debian 12's libsundials-dev 6.4.1 is built without optimization (-O0 code); "
+      "`BENCH_SUNDIALS=DIR` compiles the master against another SUNDIALS installation (the Versions line "
+      "names the one used).")
     w("- Tolerances: every adaptive method gets the same rtol and atol_i = rtol * nominal_i "
       "(1 mm, 10 mm/s, f_C/sigma_0 for z, 1 mm s).")
     rname = next(iter(ref_info.values()))["runner"] if ref_info else "n/a"
