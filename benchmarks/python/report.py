@@ -26,6 +26,8 @@ import stage_equations as eq
 
 NS = 1e-9
 INTERLEAVED = "Rust API auto (interleaved with b)"
+# The cost of one right-hand side evaluation alone (rust_api), not a run.
+RHS_ALONE = "Rust API rhs alone"
 
 
 MASTERS_TEXT = (
@@ -287,7 +289,9 @@ def main():
       "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out (the grid runs "
       "alternate with runs to t_end, whose median is the base of the cost per output point). For the "
       "target against SciPy, a (auto, rtol 1e-6, to t_end) also runs 5 times right after each SciPy run to "
-      "t_end, in a helper process (`rust_api --serve`): that ratio compares runs made at the same moments.")
+      "t_end, in a helper process (`rust_api --serve`): that ratio compares runs made at the same moments. "
+      "'Rust API rhs alone' (not in the tables): one `Stage::rhs` call timed alone, in sweeps over the states of "
+      "the auto run on the 1 ms grid, the unit of the target on the solver's work per evaluation.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
       "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance. "
@@ -347,7 +351,7 @@ def main():
     w("")
     order = {"a": 0, "b": 1, "c": 2, "d": 3, "e": 4, "f": 5, "i": 6}
     for name, sc in scen.items():
-        rows = pick(sc=name)
+        rows = [r for r in pick(sc=name) if r["runner"] != RHS_ALONE]
         if not rows:
             continue
         w(f"### {name}: System {sc['system']}, {sc['t_end']:g} s"
@@ -482,6 +486,36 @@ def main():
                         f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
     verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid, "
             "runs alternating)", res)
+
+    res = []
+    for name in scen:
+        for h in (h_ref, h_ref / 10):
+            a = pick(group="a", runner=INTERLEAVED, sc=name, rtol=rt, h=h)
+            b = pick(group="b", sc=name, rtol=rt, h=h)
+            if not a or not b or not timed(a[0]) or not timed(b[0]):
+                continue
+            a, b = a[0], b[0]
+            over = (b["median_s"] - a["median_s"]) / (b["n_out"] - 1)
+            res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: (b {fmt_t(b['median_s'])} - a "
+                        f"{fmt_t(a['median_s'])}) / {b['n_out'] - 1:,} points = {over/NS:.0f} ns"))
+    verdict("the FMI cost of a communication point (fmi2DoStep + fmi2GetReal of the states, b - a "
+            "with a alternating on the same grid) <= 25 ns", res)
+
+    res = []
+    for name in scen:
+        one = pick(group="a", runner=RHS_ALONE, sc=name)
+        if not one or not timed(one[0]):
+            continue
+        t1 = one[0]["median_s"]
+        for r in sorted(pick(group="a", runner="Rust API auto", sc=name, h=0.0), key=lambda r: -r["rtol"]):
+            if not timed(r) or not r["rhs_evals"]:
+                continue
+            work = (r["median_s"] - r["rhs_evals"] * t1) / r["rhs_evals"]
+            res.append((work <= 3 * t1, f"{name}, rtol {r['rtol']:g}: ({fmt_t(r['median_s'])} - "
+                        f"{fmt_i(r['rhs_evals'])} x {t1/NS:.1f} ns) / {fmt_i(r['rhs_evals'])} = "
+                        f"{work/NS:.1f} ns per evaluation, {work/t1:.2f}x one evaluation"))
+    verdict("solver work per right-hand side evaluation <= 3x one evaluation (a, auto, t_end only; one "
+            "evaluation timed alone at the states of the 1 ms run)", res)
 
     w("## Summary")
     w("")

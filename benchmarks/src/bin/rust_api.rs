@@ -124,6 +124,82 @@ where
     }
 }
 
+/// The runner of the record with the cost of one right-hand side evaluation.
+const RHS_ALONE: &str = "Rust API rhs alone";
+
+/// The wall time of one `Stage::rhs` call, evaluated at the states of the default run (auto,
+/// `rtol`) on the 1 ms grid, each batch sweeping them all a few times: the cost the solver's
+/// own work per evaluation is set against. One record, `median_s` per evaluation.
+fn rhs_cost<const N: usize>(sc: &Scenario, rtol: f64, h_out: f64, records: &mut Vec<Record>)
+where
+    Stage<N>: StageModel<N>,
+{
+    use motion_stage::ode::OdeSystem;
+    use nalgebra::SVector;
+    let stage: Stage<N> = sc.stage();
+    let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
+    let n = sc.n_intervals(h_out);
+    let mut buf = Vec::with_capacity((n + 1) * N);
+    if run_grid(&stage, settings, sc.t_end, n, &mut buf).is_err() {
+        return;
+    }
+    let points: Vec<(f64, SVector<f64, N>)> = buf
+        .chunks_exact(N)
+        .enumerate()
+        .map(|(k, x)| {
+            (
+                k as f64 * (sc.t_end / n as f64),
+                SVector::from_column_slice(x),
+            )
+        })
+        .collect();
+    let sweeps = (100_000 / points.len()).max(1);
+    let batch = || {
+        let mut acc = 0.0;
+        for _ in 0..sweeps {
+            for (t, x) in &points {
+                acc += std::hint::black_box(&stage).rhs(*t, std::hint::black_box(x))[N - 1];
+            }
+        }
+        std::hint::black_box(acc);
+    };
+    batch();
+    let calls = (sweeps * points.len()) as f64;
+    let times: Vec<f64> = (0..min_reps().max(5))
+        .map(|_| {
+            let t0 = std::time::Instant::now();
+            batch();
+            t0.elapsed().as_secs_f64() / calls
+        })
+        .collect();
+    eprintln!(
+        "  a {:18} one rhs evaluation: {:.1} ns",
+        sc.name,
+        median(&times) * 1e9
+    );
+    records.push(Record {
+        group: "a".into(),
+        runner: RHS_ALONE.into(),
+        scenario: sc.name.clone(),
+        rtol,
+        h_out: 0.0,
+        median_s: median(&times),
+        times,
+        traj: None,
+        n_out: points.len(),
+        n_states: N,
+        steps: None,
+        rhs_evals: Some(calls as u64),
+        jac_evals: None,
+        note: format!(
+            "one Stage::rhs per call at the {} states of the auto run on the {} ms grid",
+            points.len(),
+            h_out * 1e3
+        ),
+        end_interleaved_s: None,
+    });
+}
+
 /// Wall times of `k` default runs of `sc` (after one warm-up run).
 fn default_times<const N: usize>(sc: &Scenario, rtol: f64, k: usize) -> Vec<f64>
 where
@@ -175,8 +251,14 @@ fn main() {
     let mut records = Vec::new();
     for sc in &cfg.scenarios {
         match sc.system.as_str() {
-            "alpha" => bench::<4>(sc, &cfg.rtols, cfg.output_step, &mut records),
-            "beta" => bench::<6>(sc, &cfg.rtols, cfg.output_step, &mut records),
+            "alpha" => {
+                bench::<4>(sc, &cfg.rtols, cfg.output_step, &mut records);
+                rhs_cost::<4>(sc, cfg.rtols[0], cfg.output_step, &mut records);
+            }
+            "beta" => {
+                bench::<6>(sc, &cfg.rtols, cfg.output_step, &mut records);
+                rhs_cost::<6>(sc, cfg.rtols[0], cfg.output_step, &mut records);
+            }
             other => panic!("unknown system {other}"),
         }
     }
