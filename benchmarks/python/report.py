@@ -468,36 +468,33 @@ def main():
                     f"{ratio:.3g}x (target >= 1x)"))
     verdict("a no slower than the fastest diffsol solver at equal or smaller error (t_end only)", res)
 
+    def b_and_a():
+        """(scenario, grid, b, a) for each grid of b: the Rust API runs that alternated with b's
+        in the same process (a drifting machine speed slows both alike), the separate a runs if
+        those are missing."""
+        for name in scen:
+            for h in (h_ref, h_ref / 10):
+                a = (pick(group="a", runner=INTERLEAVED, sc=name, rtol=rt, h=h)
+                     or pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h))
+                b = pick(group="b", sc=name, rtol=rt, h=h)
+                if a and b and timed(a[0]) and timed(b[0]):
+                    yield name, h, b[0], a[0]
+
     res = []
-    for name in scen:
-        for h in (h_ref, h_ref / 10):
-            # The Rust API runs that alternated with b's in the same process (a drifting machine
-            # speed slows both alike); the separate a runs if those are missing.
-            a = (pick(group="a", runner=INTERLEAVED, sc=name, rtol=rt, h=h)
-                 or pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h))
-            b = pick(group="b", sc=name, rtol=rt, h=h)
-            if not a or not b or not timed(a[0]) or not timed(b[0]):
-                continue
-            a, b = a[0], b[0]
-            n = b["n_out"] - 1
-            bound = 1.2 * a["median_s"] + 150 * NS * n
-            over = (b["median_s"] - a["median_s"]) / n
-            res.append((b["median_s"] <= bound, f"{name}, {h*1e3:g} ms: b {fmt_t(b['median_s'])} vs a {fmt_t(a['median_s'])} on "
-                        f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
+    for name, h, b, a in b_and_a():
+        n = b["n_out"] - 1
+        bound = 1.2 * a["median_s"] + 150 * NS * n
+        over = (b["median_s"] - a["median_s"]) / n
+        res.append((b["median_s"] <= bound, f"{name}, {h*1e3:g} ms: b {fmt_t(b['median_s'])} vs a {fmt_t(a['median_s'])} on "
+                    f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
     verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid, "
             "runs alternating)", res)
 
     res = []
-    for name in scen:
-        for h in (h_ref, h_ref / 10):
-            a = pick(group="a", runner=INTERLEAVED, sc=name, rtol=rt, h=h)
-            b = pick(group="b", sc=name, rtol=rt, h=h)
-            if not a or not b or not timed(a[0]) or not timed(b[0]):
-                continue
-            a, b = a[0], b[0]
-            over = (b["median_s"] - a["median_s"]) / (b["n_out"] - 1)
-            res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: (b {fmt_t(b['median_s'])} - a "
-                        f"{fmt_t(a['median_s'])}) / {b['n_out'] - 1:,} points = {over/NS:.0f} ns"))
+    for name, h, b, a in b_and_a():
+        over = (b["median_s"] - a["median_s"]) / (b["n_out"] - 1)
+        res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: (b {fmt_t(b['median_s'])} - a "
+                    f"{fmt_t(a['median_s'])}) / {b['n_out'] - 1:,} points = {over/NS:.0f} ns"))
     verdict("the FMI cost of a communication point (fmi2DoStep + fmi2GetReal of the states, b - a "
             "with a alternating on the same grid) <= 25 ns", res)
 
