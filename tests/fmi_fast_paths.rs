@@ -38,7 +38,7 @@ fn fine_grid(system: System, api: Api, log_calls: bool) -> (Vec<u64>, Stats) {
         Api::Fmi3 => Instance::new3(
             "i",
             FmuType::CoSimulation,
-            &motion_stage::instance::model_description::instantiation_token(system),
+            motion_stage::instance::model_description::instantiation_token(system),
             false,
             Box::new(Quiet),
         )
