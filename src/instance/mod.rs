@@ -317,23 +317,27 @@ impl Instance {
     /// call-sequence check without its messages.
     #[inline]
     fn callable(&self, f: &Func) -> bool {
-        let kind_ok = match self.core.fmu_type() {
+        self.in_interface(f) && self.in_state(f)
+    }
+
+    /// Whether `f` belongs to the instance's interface type.
+    #[inline]
+    fn in_interface(&self, f: &Func) -> bool {
+        match self.core.fmu_type() {
             FmuType::ModelExchange => f.me,
             FmuType::CoSimulation => f.cs,
-        };
-        kind_ok && f.mask & self.state().bit() != 0
+        }
+    }
+
+    /// Whether `f` is allowed in the instance's state.
+    #[inline]
+    fn in_state(&self, f: &Func) -> bool {
+        f.mask & self.state().bit() != 0
     }
 
     /// The call-sequence check. Not formatting anything unless it fails.
     fn check(&self, f: &Func) -> Result<(), Status> {
-        if self.callable(f) {
-            return Ok(());
-        }
-        let kind_ok = match self.core.fmu_type() {
-            FmuType::ModelExchange => f.me,
-            FmuType::CoSimulation => f.cs,
-        };
-        if !kind_ok {
+        if !self.in_interface(f) {
             self.log_error(&format!(
                 "{}: not available in a {:?} instance.",
                 f.name,
@@ -341,7 +345,7 @@ impl Instance {
             ));
             return Err(Status::Error);
         }
-        if f.mask & self.state().bit() == 0 {
+        if !self.in_state(f) {
             self.log_error(&format!(
                 "{}: Illegal call sequence (instance is in state {:?}).",
                 f.name,
