@@ -1,14 +1,46 @@
 //! The transcendental functions of the simulation (the Stribeck curve's `exp`, the step-size
-//! controllers' `exp`, `log` and `pow`), from the `libm` crate (Rust's port of musl's): the same
-//! bits on every platform. Each platform's C library may round them differently in the last
+//! controllers' `exp`, `log` and `pow`): `exp` our own, `log` and `pow` from the `libm` crate
+//! (Rust's port of musl's), so that they give the same bits on every platform. Each platform's C library may round them differently in the last
 //! bit; in a step-size controller that changes a step, in a limit cycle the difference grows,
 //! and a run on Windows would no longer reproduce the same run on Linux
 //! (tests/python/test_platforms.py compares them to 1e-9 of each signal's range). The analysis
 //! (`lambda_max`) keeps the standard library's functions: it feeds no simulation.
 
-#[inline]
+mod exp_table;
+
+/// `1.5 * 2^52`: adding it to a value below `2^51` in magnitude rounds that to the nearest
+/// integer `k` (ties to even) and leaves `k` in the low bits of the sum; subtracting it again
+/// gives `k` as a float.
+const ROUND_SHIFT: f64 = 6_755_399_441_055_744.0;
+
+/// `e^x` within about half an ulp: `x = k ln(2)/128 + r` with `|r| <= ln(2)/256`, then
+/// `e^x = 2^(k div 128) 2^((k mod 128)/128) e^r`. The first two factors come from a table (a
+/// head whose exponent takes `k div 128` by an integer addition, and a tail), `e^r - 1` from its
+/// Taylor polynomial to `r^5` (the first term left out is below `6e-19`). No division and no
+/// branch on the way, unlike libm's rational form; the operations are IEEE additions and
+/// multiplications (Rust never fuses them) and integer bit operations, so the bits are the same
+/// on every platform. Outside `|x| < 700` (overflow, subnormal results, NaN) libm's. Not inlined:
+/// the right-hand side that calls it stays small enough to be inlined into the stage loops.
+#[inline(never)]
 pub fn exp(x: f64) -> f64 {
-    libm::exp(x)
+    use exp_table::{LN2_N_HEAD, LN2_N_TAIL, N, N_LN2, TWO_POW_J_N};
+    // False for NaN too.
+    let in_table = x.abs() < 700.0;
+    if !in_table {
+        return libm::exp(x);
+    }
+    let shifted = x * N_LN2 + ROUND_SHIFT;
+    let k_bits = shifted.to_bits();
+    // |k| < 2^17, so `kd LN2_N_HEAD` is exact and so is the first subtraction.
+    let kd = shifted - ROUND_SHIFT;
+    let r = (x - kd * LN2_N_HEAD) - kd * LN2_N_TAIL;
+    let (head_bits, tail) = TWO_POW_J_N[k_bits as usize % N];
+    // 2^(k/128) rounded: the head of 2^(j/128) with `k div 128` added to its exponent (only the
+    // low bits of `k_bits`, those of `k`, survive the shift), a normal number for |x| < 700.
+    let scale = f64::from_bits(head_bits.wrapping_add(k_bits << (52 - N.trailing_zeros())));
+    let r2 = r * r;
+    let p = r + r2 * (0.5 + r * (1.0 / 6.0)) + (r2 * r2) * (1.0 / 24.0 + r * (1.0 / 120.0));
+    scale + scale * (tail + p)
 }
 
 #[inline]
@@ -35,5 +67,82 @@ mod tests {
             assert!(close(ln(y), y.ln()), "ln({y})");
             assert!(close(powf(y, -0.2), y.powf(-0.2)), "powf({y})");
         }
+    }
+
+    /// Distance in ulps between two finite values of the same sign.
+    fn ulps(a: f64, b: f64) -> u64 {
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    #[test]
+    fn exp_is_within_an_ulp_of_the_standard_library_and_of_libm() {
+        // Dense on the Stribeck curve's arguments, then across the whole table range, with
+        // points on both sides of the ends of |x| < 700.
+        let stribeck = (0..200_000).map(|i| -f64::from(i) * 2e-4);
+        let wide = (0..200_000).map(|i| -745.0 + f64::from(i) * 7.275e-3);
+        let edges = [-700.0, 700.0].into_iter().flat_map(|e: f64| {
+            (-50..=50).map(move |k| f64::from_bits((e.to_bits() as i64 + k) as u64))
+        });
+        let mut worst = 0;
+        for x in stribeck.chain(wide).chain(edges) {
+            let (ours, std, musl) = (exp(x), x.exp(), libm::exp(x));
+            let d = ulps(ours, std).max(ulps(ours, musl));
+            assert!(d <= 1, "exp({x:e}) = {ours:e}: std {std:e}, libm {musl:e}");
+            worst = worst.max(d);
+        }
+        assert_eq!(worst, 1, "the sample should reach a rounding difference");
+    }
+
+    #[test]
+    fn exp_special_values() {
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-0.0), 1.0);
+        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp(f64::INFINITY), f64::INFINITY);
+        assert!(exp(f64::NAN).is_nan());
+        assert_eq!(exp(710.0), f64::INFINITY);
+        assert_eq!(exp(-746.0), 0.0);
+        assert!(exp(-740.0) > 0.0 && exp(-740.0) < f64::MIN_POSITIVE);
+        // Tiny arguments: e^x - 1 = x to the last bit of 1 + x.
+        for x in [1e-300, -1e-300, 1e-17, -1e-17, 2.3e-16, -1.2e-16] {
+            assert_eq!(exp(x), 1.0 + x, "exp({x:e})");
+        }
+    }
+
+    #[test]
+    fn exp_table_is_two_to_the_j_over_n_to_106_bits() {
+        use exp_table::{LN2_N_HEAD, LN2_N_TAIL, N, N_LN2, TWO_POW_J_N};
+        // Double-double arithmetic (a head and an exact tail via the fused multiply-add):
+        // (head + tail)^N must be 2^j to 1e-29 (the squarings lose about 2e-30): a tail off
+        // by more than about 2^-103 of the head fails.
+        let mul = |(a, b): (f64, f64), (c, d): (f64, f64)| {
+            let p = a * c;
+            let e = a.mul_add(c, -p) + (a * d + b * c);
+            let s = p + e;
+            (s, e - (s - p))
+        };
+        for (j, &(h, t)) in TWO_POW_J_N.iter().enumerate() {
+            let head = f64::from_bits(h + ((j as u64) << (52 - N.trailing_zeros())));
+            assert!(
+                t.abs() <= f64::EPSILON / 2.0,
+                "tail {j} is not below half an ulp"
+            );
+            let mut x = (head, t * head);
+            for _ in 0..N.trailing_zeros() {
+                x = mul(x, x);
+            }
+            let want = 2f64.powi(j as i32);
+            let rel = ((x.0 - want) + x.1) / want;
+            assert!(
+                rel.abs() < 1e-29,
+                "2^({j}/{N}): (head + tail)^{N} is off by {rel:e}"
+            );
+        }
+        // The split of ln(2)/N: its head has the zero bits that make `k head` exact for
+        // |k| < 2^17, and head + tail is ln(2)/N to well below an ulp.
+        assert_eq!(LN2_N_HEAD.to_bits() & ((1 << 17) - 1), 0);
+        let ln2_n = std::f64::consts::LN_2 / N as f64;
+        assert!(((LN2_N_HEAD - ln2_n) + LN2_N_TAIL).abs() <= f64::EPSILON * ln2_n);
+        assert_eq!(N_LN2, N as f64 / std::f64::consts::LN_2);
     }
 }
