@@ -1,6 +1,7 @@
-//! The fast paths of a master's communication point (a step served from the last integrator
-//! step's dense output, a read of the states): the general path's results bit for bit, in both
-//! FMI versions, and its checks and messages for every argument they refuse.
+//! The fast paths of a master's communication point (a step with nothing set since the last,
+//! served from the last integrator step's dense output or integrated; a read of the states):
+//! the general path's results bit for bit, in both FMI versions, and its checks and messages
+//! for every argument they refuse and every integration that fails.
 
 mod fmi_support;
 use fmi_support::*;
@@ -21,10 +22,10 @@ enum Api {
     Fmi3,
 }
 
-/// 0.5 s at 10 kHz (most points served from dense output): the states after every step,
-/// the outputs after every 10th and a mixed read after every 7th, as bits, and the stats.
-/// `log_calls` turns on the category that sends every call down the general path.
-fn fine_grid(system: System, api: Api, log_calls: bool) -> (Vec<u64>, Stats) {
+/// `n` steps of `h`: the states after every step, the outputs after every 10th and a mixed
+/// read after every 7th, as bits, and the stats. `log_calls` turns on the category that sends
+/// every call down the general path.
+fn grid(system: System, api: Api, log_calls: bool, h: f64, n: usize) -> (Vec<u64>, Stats) {
     let mut inst = match api {
         Api::Fmi2 => Instance::new(
             "i",
@@ -64,11 +65,11 @@ fn fine_grid(system: System, api: Api, log_calls: bool) -> (Vec<u64>, Stats) {
         assert_eq!(s, Status::Ok);
         bits.extend(out.iter().map(|x| x.to_bits()));
     };
-    for k in 0..5000 {
-        let t = k as f64 * 1e-4;
+    for k in 0..n {
+        let t = k as f64 * h;
         let s = match api {
-            Api::Fmi2 => inst.do_step(t, 1e-4),
-            Api::Fmi3 => inst.do_step3(t, 1e-4).0,
+            Api::Fmi2 => inst.do_step(t, h),
+            Api::Fmi3 => inst.do_step3(t, h).0,
         };
         assert_eq!(s, Status::Ok);
         read(&mut inst, &states);
@@ -90,16 +91,56 @@ fn fine_grid(system: System, api: Api, log_calls: bool) -> (Vec<u64>, Stats) {
 fn fast_paths_give_the_general_paths_run() {
     for system in SYSTEMS {
         for api in [Api::Fmi2, Api::Fmi3] {
-            let (fast, st_fast) = fine_grid(system, api, false);
-            let (general, st_general) = fine_grid(system, api, true);
-            assert!(fast == general, "{system:?} {api:?}: the runs differ");
-            assert_eq!(st_fast, st_general, "{system:?} {api:?}");
-            // Most points lie within a step: the case the fast path of fmi2DoStep serves.
-            assert!(
-                st_fast.served_from_dense_output > 4000,
-                "{system:?} {api:?}: {st_fast:?}"
-            );
+            // 0.5 s at 10 kHz, most points within a step; 2 s at 20 Hz, most points taking
+            // several steps.
+            for (h, n) in [(1e-4, 5000), (5e-2, 40)] {
+                let (fast, st_fast) = grid(system, api, false, h, n);
+                let (general, st_general) = grid(system, api, true, h, n);
+                assert!(fast == general, "{system:?} {api:?} h {h}: the runs differ");
+                assert_eq!(st_fast, st_general, "{system:?} {api:?} h {h}");
+                let served = st_fast.served_from_dense_output as usize;
+                if h < 1e-3 {
+                    assert!(served > n * 4 / 5, "{system:?} {api:?}: {st_fast:?}");
+                } else {
+                    assert!(
+                        served < n / 2 && st_fast.steps as usize > 4 * n,
+                        "{system:?} {api:?}: {st_fast:?}"
+                    );
+                }
+            }
         }
+    }
+}
+
+/// An integration that fails within a step of the fast path (too many internal steps, with a
+/// tiny `max_step`) fails as on the general path: the same status, the same message, the
+/// instance in its error state.
+#[test]
+fn an_integration_that_fails_fails_as_on_the_general_path() {
+    for system in SYSTEMS {
+        let messages: Vec<Vec<String>> = [false, true]
+            .into_iter()
+            .map(|log_calls| {
+                let f = Fmu::cs(system);
+                if log_calls {
+                    let cat = std::ffi::CString::new("logCalls").unwrap();
+                    assert_eq!(fmi2SetDebugLogging(f.c, 1, 1, [cat.as_ptr()].as_ptr()), OK);
+                }
+                assert_eq!(f.set_real(VR_MAX_STEP, 1e-9), OK);
+                f.init();
+                assert_eq!(f.step(0.0, 1e-4), OK, "{:?}", f.errors());
+                assert_eq!(f.step(1e-4, 1.0), ERR);
+                let errors = f.errors();
+                assert_eq!(
+                    f.step(1e-4, 1e-4),
+                    ERR,
+                    "the instance is in its error state"
+                );
+                errors
+            })
+            .collect();
+        expect_last_error(&messages[0], &["fmi2DoStep", "integration from t = 0.0001"]);
+        assert_eq!(messages[0], messages[1], "{system:?}");
     }
 }
 

@@ -11,7 +11,7 @@ pub mod variables;
 
 use serde::{Deserialize, Serialize};
 
-use self::core::{Core, Rejected};
+use self::core::{Core, Quick, Rejected};
 use self::variables::LogCategory;
 use crate::model::System;
 
@@ -372,11 +372,15 @@ impl Instance {
                 self.log_warning(&format!("{}: {warning}", f.name));
                 Status::Warning
             }
-            Err(why) => {
-                self.log_error(&format!("{}: {why}", f.name));
-                Status::Error
-            }
+            Err(why) => self.refuse(f, &why),
         }
+    }
+
+    /// A rejected call of `f`, logged as "<function>: <why>".
+    #[cold]
+    fn refuse(&self, f: &Func, why: &str) -> Status {
+        self.log_error(&format!("{}: {why}", f.name));
+        Status::Error
     }
 
     /// A transition to `to` (both versions; `f` names the function).
@@ -754,13 +758,20 @@ impl Instance {
     /// One communication step (both versions; `f` names the function).
     #[inline]
     fn step_as(&mut self, f: &Func, tc: f64, h: f64) -> Status {
-        // A step served from the last integrator step's dense output (the common case of a
-        // master's grid) without the general path's entry; only a call log needs that.
-        if !self.enabled(LogCategory::Calls)
-            && self.callable(f)
-            && dispatch!(&mut self.core, c => c.step_within_dense(tc, h))
-        {
-            return Status::Ok;
+        // A step of a master's grid with nothing set since the last (served from the last
+        // integrator step's dense output, or integrated) without the general path's entry;
+        // only a call log needs that.
+        if !self.enabled(LogCategory::Calls) && self.callable(f) {
+            match dispatch!(&mut self.core, c => c.step_quick(tc, h)) {
+                Quick::Served => return Status::Ok,
+                Quick::Integrate(t_end) => {
+                    return match dispatch!(&mut self.core, c => c.integrate_step(t_end)) {
+                        Ok(()) => Status::Ok,
+                        Err(why) => self.refuse(f, &why),
+                    }
+                }
+                Quick::General => {}
+            }
         }
         self.step_general(f, tc, h)
     }

@@ -55,24 +55,25 @@ where
         }
     }
 
-    /// `do_step` when its end lies within the integrator's last step and nothing was set since
-    /// (a master's grid finer than the steps): the same checks and result without the general
-    /// path's entry. `false` changes nothing and leaves the call to `do_step` (which also
-    /// reports what the checks refused). The caller has checked the call sequence.
+    /// The start of `do_step` when nothing was set since the last step (a master's grid): the
+    /// same checks, then the point served from the integrator's last step if it lies within
+    /// it, else the end to integrate to with [`Self::integrate_step`]. [`Quick::General`]
+    /// changes nothing and leaves the call to `do_step` (which also reports what the checks
+    /// refused). The caller has checked the call sequence.
     #[inline]
-    pub fn step_within_dense(&mut self, tc: f64, h: f64) -> bool {
-        if self.dirty || self.slopes != Inputs::default() || !self.integrator.may_serve() {
-            return false;
+    pub fn step_quick(&mut self, tc: f64, h: f64) -> Quick {
+        if self.dirty || self.slopes != Inputs::default() {
+            return Quick::General;
         }
         let Ok(t_end) = self.step_end(tc, h) else {
-            return false;
+            return Quick::General;
         };
-        if !self.integrator.serve_within(t_end) {
-            return false;
+        if self.integrator.may_serve() && self.integrator.serve_within(t_end) {
+            self.x = self.integrator.state();
+            self.step_done(t_end);
+            return Quick::Served;
         }
-        self.x = self.integrator.state();
-        self.step_done(t_end);
-        true
+        Quick::Integrate(t_end)
     }
 
     /// One communication step to exactly `tc + h`. No allocation unless it fails.
@@ -83,6 +84,12 @@ where
             self.integrator.invalidate();
             self.dirty = false;
         }
+        self.integrate_step(t_end)
+    }
+
+    /// The integration of a communication step to `t_end`, after its checks.
+    #[inline(never)]
+    pub fn integrate_step(&mut self, t_end: f64) -> Result<(), Rejected> {
         if let Err(e) = self.integrator.integrate_to(&self.stage, t_end) {
             self.state = FmiState::Error;
             return Err(format!(
@@ -197,6 +204,16 @@ where
         }
         Ok(())
     }
+}
+
+/// What [`Core::step_quick`] did.
+pub enum Quick {
+    /// The step is done, from the integrator's last step.
+    Served,
+    /// The checks passed; the step integrates to this end.
+    Integrate(f64),
+    /// Nothing done: the step needs `do_step`.
+    General,
 }
 
 /// What [`Core::step_end`] refused.

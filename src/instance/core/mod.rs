@@ -13,6 +13,7 @@ use crate::ode::OdeSystem;
 use crate::solver::{Integrator, Method, Settings};
 
 mod cosim;
+pub use cosim::Quick;
 mod me;
 mod values;
 
