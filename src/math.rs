@@ -48,13 +48,9 @@ pub fn ln(x: f64) -> f64 {
     libm::log(x)
 }
 
-/// `x^y` for the step-size controllers, as `e^(y ln x)`: within `(1 + |y ln x|)` times a few
-/// ulps (the rounding of `ln x`, scaled), at well under half the cost of libm's `pow`, whose
-/// last-bit rounding no controller needs. `x = 0` gives `0` or infinity by the sign of `y`, a negative or
-/// NaN `x` NaN.
 #[inline]
 pub fn powf(x: f64, y: f64) -> f64 {
-    exp(y * ln(x))
+    libm::pow(x, y)
 }
 
 #[cfg(test)]
@@ -69,28 +65,8 @@ mod tests {
             let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
             assert!(close(exp(x), x.exp()), "exp({x})");
             assert!(close(ln(y), y.ln()), "ln({y})");
+            assert!(close(powf(y, -0.2), y.powf(-0.2)), "powf({y})");
         }
-    }
-
-    #[test]
-    fn powf_is_within_a_few_ulps_on_the_controllers_range() {
-        // The controllers' arguments: errors from 1e-12 to 1e6, exponents of their orders.
-        for i in 0..20_000 {
-            let x = 10f64.powf(-12.0 + f64::from(i) * 9e-4);
-            for y in [-0.2, -0.25, 0.08, 0.2, 1.0 / 3.0, 0.7, -0.04] {
-                let (ours, std) = (powf(x, y), x.powf(y));
-                let bound = 2.0 * (1.0 + (y * x.ln()).abs()) * f64::EPSILON;
-                assert!(
-                    (ours - std).abs() <= bound * std,
-                    "powf({x:e}, {y}) = {ours:e}, std {std:e}"
-                );
-            }
-        }
-        assert_eq!(powf(0.0, -0.2), f64::INFINITY);
-        assert_eq!(powf(0.0, 0.2), 0.0);
-        assert_eq!(powf(1.0, -0.2), 1.0);
-        assert!(powf(-1.0, 0.2).is_nan() && powf(f64::NAN, 0.2).is_nan());
-        assert_eq!(powf(f64::INFINITY, -0.2), 0.0);
     }
 
     /// Distance in ulps between two finite values of the same sign.
