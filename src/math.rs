@@ -1,7 +1,8 @@
 //! The transcendental functions of the simulation (the Stribeck curve's `exp`, the step-size
 //! controllers' `exp`, `log` and `pow`): `exp` our own, `log` and `pow` from the `libm` crate
-//! (Rust's port of musl's), so that they give the same bits on every platform. Each platform's C library may round them differently in the last
-//! bit; in a step-size controller that changes a step, in a limit cycle the difference grows,
+//! (Rust's port of musl's), so that they give the same bits on every platform. Each platform's
+//! C library may round them differently in the last bit; in a step-size controller that
+//! changes a step, in a limit cycle the difference grows,
 //! and a run on Windows would no longer reproduce the same run on Linux
 //! (tests/python/test_platforms.py compares them to 1e-9 of each signal's range). The analysis
 //! (`lambda_max`) keeps the standard library's functions: it feeds no simulation.
