@@ -82,8 +82,7 @@ pub unsafe fn slice<'a, T>(
         return Ok(&[]);
     }
     if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
+        return Err(null_array(inst, fname, what, n));
     }
     // SAFETY: the caller guarantees `n` valid elements (the FMI calling convention).
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
@@ -102,8 +101,7 @@ pub unsafe fn slice_mut<'a, T>(
         return Ok(&mut []);
     }
     if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
-        return Err(Status::Error);
+        return Err(null_array(inst, fname, what, n));
     }
     // SAFETY: as in `slice`, for writing.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
@@ -118,11 +116,26 @@ pub unsafe fn out_ptr<'a, T>(
     p: *mut T,
 ) -> Result<&'a mut T, Status> {
     if p.is_null() {
-        inst.log_error(&format!("{fname}: {what} is NULL"));
-        return Err(Status::Error);
+        return Err(null_pointer(inst, fname, what));
     }
     // SAFETY: a non-NULL output argument points to writable memory of its type.
     Ok(unsafe { &mut *p })
+}
+
+/// Out of line and cold, so that the calls with valid arguments neither build the message's
+/// arguments nor load the logger.
+#[cold]
+#[inline(never)]
+fn null_array(inst: &Instance, fname: &str, what: &str, n: usize) -> Status {
+    inst.log_error(&format!("{fname}: {what} is NULL but its length is {n}"));
+    Status::Error
+}
+
+#[cold]
+#[inline(never)]
+fn null_pointer(inst: &Instance, fname: &str, what: &str) -> Status {
+    inst.log_error(&format!("{fname}: {what} is NULL"));
+    Status::Error
 }
 
 /// The value of an `Ok`, or return the status of an `Err`.
