@@ -134,6 +134,35 @@ fn cs_run_equals_the_rust_api_bit_for_bit() {
     }
 }
 
+/// A get computes only the outputs it is asked for: one at a time, all in one call and
+/// mixed with states in reverse order, they are the same bits.
+#[test]
+fn outputs_read_alone_or_together_agree_bit_for_bit() {
+    for system in [System::Alpha, System::Beta] {
+        let f = Fmu::cs(system);
+        f.init();
+        let h = 1e-3;
+        for k in 0..150 {
+            assert_eq!(f.step(k as f64 * h, h), OK);
+        }
+        let outputs = output_vrs(system);
+        let alone: Vec<u64> = outputs.iter().map(|&vr| f.real(vr).to_bits()).collect();
+        let together: Vec<u64> = f.reals(&outputs).iter().map(|x| x.to_bits()).collect();
+        assert_eq!(alone, together, "{system:?}");
+        let mut mixed = state_vrs(system);
+        mixed.extend(outputs.iter().rev());
+        let read = f.reals(&mixed);
+        let reversed: Vec<u64> = read[f.n_states()..]
+            .iter()
+            .rev()
+            .map(|x| x.to_bits())
+            .collect();
+        assert_eq!(alone, reversed, "{system:?}");
+        assert!(alone.iter().all(|&b| f64::from_bits(b).is_finite()));
+        assert_ne!(alone[0], alone[1], "{system:?}: r_ref and e differ");
+    }
+}
+
 #[test]
 fn outputs_follow_their_definitions() {
     let f = Fmu::cs(System::Beta);

@@ -2,7 +2,7 @@
 //! state vector are [`ALPHA_STATES`] and [`BETA_STATES`] (docs/MODEL.md Eq. (7)); the outputs'
 //! order is [`OutputVar::ALL`], used for the output Jacobian's rows.
 
-use super::stage::{Outputs, System};
+use super::stage::System;
 
 /// An input, by meaning. Its position (`index`) is that of [`crate::model::Inputs::to_array`] and of the
 /// columns of the input Jacobian.
@@ -143,21 +143,6 @@ impl OutputVar {
     /// Row in the output Jacobian ([`OutputVar::ALL`] order).
     pub const fn index(self) -> usize {
         self as usize
-    }
-}
-
-impl Outputs {
-    /// The value of output `o`.
-    pub fn get(&self, o: OutputVar) -> f64 {
-        match o {
-            OutputVar::RRef => self.r_ref,
-            OutputVar::E => self.e,
-            OutputVar::EDot => self.e_dot,
-            OutputVar::EB => self.e_b,
-            OutputVar::FFriction => self.f_friction,
-            OutputVar::FFi => self.f_fi,
-            OutputVar::FControl => self.f_control,
-        }
     }
 }
 

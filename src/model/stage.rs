@@ -424,6 +424,10 @@ pub trait StageModel<const N: usize>: OdeSystem<N> {
     const V_INDEX: usize;
     const Z_INDEX: usize = index_in(&Self::STATES, StateVar::Z);
 
+    /// Output `o` at state `x`, with `re` the reference at the same time: a get computes only
+    /// the outputs it is asked for.
+    fn output(&self, o: OutputVar, re: &Reference, x: &SVector<f64, N>) -> f64;
+
     /// The non-state outputs at `(t, x)`.
     fn outputs(&self, t: f64, x: &SVector<f64, N>) -> Outputs;
 
@@ -433,6 +437,24 @@ pub trait StageModel<const N: usize>: OdeSystem<N> {
     /// Typical magnitudes of the states, for absolute tolerances and FMI `nominal` values:
     /// 1 mm for positions, 10 mm/s for velocities, `f_C / sigma_0` for `z`, 1 mm s for `e_int`.
     fn state_nominals(&self) -> SVector<f64, N>;
+}
+
+/// Every output of `s` at state `x` with the reference `re`.
+fn all_outputs<const N: usize, S: StageModel<N>>(
+    s: &S,
+    re: &Reference,
+    x: &SVector<f64, N>,
+) -> Outputs {
+    let y = |o| s.output(o, re, x);
+    Outputs {
+        r_ref: y(OutputVar::RRef),
+        e: y(OutputVar::E),
+        e_dot: y(OutputVar::EDot),
+        e_b: y(OutputVar::EB),
+        f_friction: y(OutputVar::FFriction),
+        f_fi: y(OutputVar::FFi),
+        f_control: y(OutputVar::FControl),
+    }
 }
 
 /// `f_C / sigma_0`, kept in `[MIN_POSITIVE, 1 m]`: extreme but valid parameters (a subnormal
@@ -448,15 +470,17 @@ impl StageModel<4> for Alpha {
     const V_INDEX: usize = index_in(&ALPHA_STATES, StateVar::Vt);
 
     fn outputs(&self, t: f64, x: &SVector<f64, 4>) -> Outputs {
-        let re = self.reference(t);
-        Outputs {
-            r_ref: re.r,
-            e: x[0] - re.r,
-            e_dot: x[1] - re.r_dot,
-            e_b: x[0] - re.r,
-            f_friction: self.lugre().force(x[1], x[2]),
-            f_fi: 0.0,
-            f_control: self.control_force(x[0], x[1], x[3], &re),
+        all_outputs(self, &self.reference(t), x)
+    }
+
+    fn output(&self, o: OutputVar, re: &Reference, x: &SVector<f64, 4>) -> f64 {
+        match o {
+            OutputVar::RRef => re.r,
+            OutputVar::E | OutputVar::EB => x[0] - re.r,
+            OutputVar::EDot => x[1] - re.r_dot,
+            OutputVar::FFriction => self.lugre().force(x[1], x[2]),
+            OutputVar::FFi => 0.0,
+            OutputVar::FControl => self.control_force(x[0], x[1], x[3], re),
         }
     }
 
@@ -486,16 +510,19 @@ impl StageModel<6> for Beta {
     const V_INDEX: usize = index_in(&BETA_STATES, StateVar::Vb);
 
     fn outputs(&self, t: f64, x: &SVector<f64, 6>) -> Outputs {
+        all_outputs(self, &self.reference(t), x)
+    }
+
+    fn output(&self, o: OutputVar, re: &Reference, x: &SVector<f64, 6>) -> f64 {
         let p = &self.params;
-        let re = self.reference(t);
-        Outputs {
-            r_ref: re.r,
-            e: x[0] - re.r,
-            e_dot: x[2] - re.r_dot,
-            e_b: x[1] - re.r,
-            f_friction: self.lugre().force(x[3], x[4]),
-            f_fi: p.k_fi * (x[1] - x[0]) + p.c_fi * (x[3] - x[2]),
-            f_control: self.control_force(x[0], x[2], x[5], &re),
+        match o {
+            OutputVar::RRef => re.r,
+            OutputVar::E => x[0] - re.r,
+            OutputVar::EDot => x[2] - re.r_dot,
+            OutputVar::EB => x[1] - re.r,
+            OutputVar::FFriction => self.lugre().force(x[3], x[4]),
+            OutputVar::FFi => p.k_fi * (x[1] - x[0]) + p.c_fi * (x[3] - x[2]),
+            OutputVar::FControl => self.control_force(x[0], x[2], x[5], re),
         }
     }
 

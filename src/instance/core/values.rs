@@ -57,7 +57,7 @@ where
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
-        let mut outputs = None;
+        let mut reference = None;
         let mut derivs = None;
         for (k, &vr) in vrs.iter().enumerate() {
             // The states straight from the state vector (a non-finite one takes the general
@@ -84,8 +84,8 @@ where
                     s.index(self.system()).map_or(f64::NAN, |i| f[i])
                 }
                 Slot::Output(o) => {
-                    let y = *outputs.get_or_insert_with(|| self.stage.outputs(self.time, &self.x));
-                    y.get(o)
+                    let re = *reference.get_or_insert_with(|| self.stage.reference(self.time));
+                    self.stage.output(o, &re, &self.x)
                 }
                 Slot::LambdaMax => self.stability().0,
                 _ => return Err(Self::kind_error(v, "Real")),
