@@ -730,7 +730,7 @@ impl Instance {
         self.step_as(&func::DO_STEP, tc, h)
     }
 
-    /// `Core::get_real` (a read of states only in a tighter loop) without the general path's
+    /// `Core::get_real` (a read of states and outputs in a tighter loop) without the general path's
     /// entry, when no call log is asked for and the call is allowed now (both versions; `f`
     /// names the function); `None`: not taken.
     #[inline]
@@ -743,13 +743,13 @@ impl Instance {
         if vrs.len() != out.len() || self.enabled(LogCategory::Calls) || !self.callable(f) {
             return None;
         }
-        if dispatch!(&self.core, c => c.get_states(vrs, out)) {
+        if dispatch!(&self.core, c => c.get_signals(vrs, out)) {
             return Some(Ok(()));
         }
         Some(self.get_real_core(vrs, out))
     }
 
-    /// Out of line, so that the states' loop keeps a small frame.
+    /// Out of line, so that the signals' loop keeps a small frame.
     #[inline(never)]
     fn get_real_core(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
         dispatch!(&mut self.core, c => c.get_real(vrs, out))

@@ -777,23 +777,71 @@ static LOOKUP: [u8; LOOKUP_LEN] = {
     t
 };
 
-/// `vr -> index in the state vector` for alpha (`[0]`) and beta (`[1]`), 255 where `vr` is not a
-/// state of that system, built at compile time: `fmi2GetReal` of the states, which importers
-/// call after every step, reads them without the general lookup.
-static STATE_INDEX: [[u8; LOOKUP_LEN]; 2] = {
-    let mut t = [[u8::MAX; LOOKUP_LEN]; 2];
+/// What a Real value reference is to a read, in one byte: a state (its index in the state
+/// vector), an output computed from the state, or neither (the general lookup answers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ReadTarget(u8);
+
+impl ReadTarget {
+    pub const NONE: Self = Self(u8::MAX);
+    /// The bit that marks an output; the rest is its [`OutputVar::index`].
+    const OUTPUT: u8 = 0x80;
+
+    const fn state(i: usize) -> Self {
+        assert!(i < Self::OUTPUT as usize);
+        Self(i as u8)
+    }
+
+    const fn output(o: OutputVar) -> Self {
+        Self(Self::OUTPUT | o.index() as u8)
+    }
+
+    /// The index in the state vector, if a state.
+    #[inline]
+    pub fn state_index(self) -> Option<usize> {
+        (self.0 < Self::OUTPUT).then_some(self.0 as usize)
+    }
+
+    /// A state's index, and for anything else a number past the end of every state vector:
+    /// `x.get(slot())` is the state or `None` with a single comparison.
+    #[inline]
+    pub fn slot(self) -> usize {
+        self.0 as usize
+    }
+
+    /// The output, if one.
+    #[inline]
+    pub fn output_var(self) -> Option<OutputVar> {
+        match self.0 {
+            u8::MAX => None,
+            b if b & Self::OUTPUT != 0 => OutputVar::ALL.get((b & !Self::OUTPUT) as usize).copied(),
+            _ => None,
+        }
+    }
+}
+
+/// `vr -> ReadTarget` for alpha (`[0]`) and beta (`[1]`), built at compile time: `fmi2GetReal`
+/// of the states and outputs, which importers call after every step, reads them without the
+/// general lookup.
+static READ_TARGETS: [[ReadTarget; LOOKUP_LEN]; 2] = {
+    let mut t = [[ReadTarget::NONE; LOOKUP_LEN]; 2];
     let mut i = 0;
     while i < VARIABLES.len() {
         let v = &VARIABLES[i];
-        if let Slot::State(s) = v.slot {
-            let mut k = 0;
-            while k < 2 {
-                let system = if k == 0 { System::Alpha } else { System::Beta };
-                if let (true, Some(j)) = (v.in_system(system), s.index(system)) {
-                    t[k][v.vr as usize] = j as u8;
-                }
-                k += 1;
+        let mut k = 0;
+        while k < 2 {
+            let system = if k == 0 { System::Alpha } else { System::Beta };
+            if v.in_system(system) && matches!(v.kind, Kind::Real) {
+                t[k][v.vr as usize] = match v.slot {
+                    Slot::State(s) => match s.index(system) {
+                        Some(j) => ReadTarget::state(j),
+                        None => ReadTarget::NONE,
+                    },
+                    Slot::Output(o) => ReadTarget::output(o),
+                    _ => ReadTarget::NONE,
+                };
             }
+            k += 1;
         }
         i += 1;
     }
@@ -850,9 +898,16 @@ pub fn state_index(system: System, vr: u32) -> Option<usize> {
         System::Alpha => 0,
         System::Beta => 1,
     };
-    match STATE_INDEX[k].get(vr as usize) {
-        Some(&j) if j != u8::MAX => Some(j as usize),
-        _ => None,
+    READ_TARGETS[k].get(vr as usize)?.state_index()
+}
+
+/// `vr -> ReadTarget` of `system` (index with the value reference; missing entries are
+/// [`ReadTarget::NONE`]).
+#[inline]
+pub fn read_targets(system: System) -> &'static [ReadTarget; LOOKUP_LEN] {
+    match system {
+        System::Alpha => &READ_TARGETS[0],
+        System::Beta => &READ_TARGETS[1],
     }
 }
 
@@ -950,9 +1005,9 @@ pub const fn default_log_categories() -> [bool; LOG_CATEGORIES.len()] {
 mod tests {
     use super::*;
 
-    /// The compile-time state table agrees with the general lookup for every value reference.
+    /// The compile-time read table agrees with the general lookup for every value reference.
     #[test]
-    fn state_index_agrees_with_the_variable_table() {
+    fn read_targets_agree_with_the_variable_table() {
         for system in [System::Alpha, System::Beta] {
             let mut states = 0;
             for vr in 0..(LOOKUP_LEN as u32 + 3) {
@@ -962,6 +1017,16 @@ mod tests {
                 });
                 assert_eq!(state_index(system, vr), general, "{system:?} vr {vr}");
                 states += usize::from(general.is_some());
+                let output = find(system, vr).and_then(|v| match v.slot {
+                    Slot::Output(o) => Some(o),
+                    _ => None,
+                });
+                let read = read_targets(system)
+                    .get(vr as usize)
+                    .copied()
+                    .unwrap_or(ReadTarget::NONE);
+                assert_eq!(read.state_index(), general, "{system:?} vr {vr}");
+                assert_eq!(read.output_var(), output, "{system:?} vr {vr}");
             }
             let n = match system {
                 System::Alpha => 4,

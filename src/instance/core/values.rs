@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::instance::variables::RealTarget;
+use crate::model::{OutputVar, Reference};
 
 impl<const N: usize> Core<N>
 where
@@ -41,19 +42,38 @@ where
         }
     }
 
-    /// `get_real` when every reference is a state with a finite value (a master reading the
-    /// states after each step): the same values in a tighter loop. `false` leaves the call to
-    /// `get_real` (`out` may be partly written).
+    /// `get_real` when every reference is a state or an output with a finite value (a master
+    /// reading its signals after each step): the same values, computed as there, in a tighter
+    /// loop. `false` leaves the call to `get_real` (`out` may be partly written).
     #[inline]
-    pub fn get_states(&self, vrs: &[u32], out: &mut [f64]) -> bool {
-        let system = self.system();
+    pub fn get_signals(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        let targets = variables::read_targets(self.system());
+        let mut reference = None;
         for (o, &vr) in out.iter_mut().zip(vrs) {
-            match variables::state_index(system, vr).and_then(|i| self.x.get(i)) {
-                Some(&x) if x.is_finite() => *o = x,
-                _ => return false,
+            let Some(&target) = targets.get(vr as usize) else {
+                return false;
+            };
+            let y = if let Some(&x) = self.x.as_slice().get(target.slot()) {
+                x
+            } else if let Some(k) = target.output_var() {
+                self.output_at(k, &mut reference)
+            } else {
+                return false;
+            };
+            if !y.is_finite() {
+                return false;
             }
+            *o = y;
         }
         true
+    }
+
+    /// Output `k` now, with the reference computed at the first output of a call. Out of line,
+    /// so that a read of states only keeps the small frame of its loop.
+    #[inline(never)]
+    fn output_at(&self, k: OutputVar, reference: &mut Option<Reference>) -> f64 {
+        let re = reference.get_or_insert_with(|| self.stage.reference(self.time));
+        self.stage.output(k, re, &self.x)
     }
 
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Rejected> {
