@@ -296,7 +296,9 @@ def main():
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
       "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance. "
       f"Its runs alternate with runs of a (auto) on the same grid, listed as '{INTERLEAVED}'; the target "
-      "'b within 1.2x of a' compares those two, which a drift of the machine's speed slows alike.")
+      "'b within 1.2x of a' compares those two, which a drift of the machine's speed slows alike. "
+      "b - a, the FMI cost per point, is the median over the pairs of adjacent runs (b, then a) of their "
+      "difference, divided by the number of points: a drift cancels within each pair.")
     w("- c: `fmpy.simulate_fmu` in Co-Simulation (FMU extracted once; output_interval = communication step).")
     w("- d: `fmpy.simulate_fmu` in Model Exchange with FMPy's CVode (BDF, dense finite-difference Jacobian), "
       "output every 1 ms; rhs evaluations counted as fmi2GetDerivatives calls in an extra untimed run.")
@@ -480,11 +482,22 @@ def main():
                 if a and b and timed(a[0]) and timed(b[0]):
                     yield name, h, b[0], a[0]
 
+    def paired_difference(b, a):
+        """The median of `b_i - a_i` over the runs of b and a that `time_pairs` made one right
+        after the other: a drift of the machine's speed cancels in each pair, where the
+        difference of the two medians keeps it (the medians of runs of 17 ms differ by more
+        than the 0.25 ms of 25 ns x 10,000 points when the speed drifts by 2 %). The difference
+        of the medians when the runs are not paired."""
+        tb, ta = b.get("times") or [], a.get("times") or []
+        if len(tb) == len(ta) and tb:
+            return float(np.median(np.subtract(tb, ta)))
+        return b["median_s"] - a["median_s"]
+
     res = []
     for name, h, b, a in b_and_a():
         n = b["n_out"] - 1
         bound = 1.2 * a["median_s"] + 150 * NS * n
-        over = (b["median_s"] - a["median_s"]) / n
+        over = paired_difference(b, a) / n
         res.append((b["median_s"] <= bound, f"{name}, {h*1e3:g} ms: b {fmt_t(b['median_s'])} vs a {fmt_t(a['median_s'])} on "
                     f"the same grid: bound 1.2 a + 150 ns x {n:,} = {fmt_t(bound)}; b - a = {over/NS:.0f} ns per doStep"))
     verdict("b within 1.2x of a plus <= 150 ns per communication point (a on the same output grid, "
@@ -492,11 +505,13 @@ def main():
 
     res = []
     for name, h, b, a in b_and_a():
-        over = (b["median_s"] - a["median_s"]) / (b["n_out"] - 1)
-        res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: (b {fmt_t(b['median_s'])} - a "
-                    f"{fmt_t(a['median_s'])}) / {b['n_out'] - 1:,} points = {over/NS:.0f} ns"))
+        n = b["n_out"] - 1
+        over = paired_difference(b, a) / n
+        res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: median of b - a over "
+                    f"{len(b['times'])} adjacent pairs of runs (b median {fmt_t(b['median_s'])}, a median "
+                    f"{fmt_t(a['median_s'])}) / {n:,} points = {over/NS:.0f} ns"))
     verdict("the FMI cost of a communication point (fmi2DoStep + fmi2GetReal of the states, b - a "
-            "with a alternating on the same grid) <= 25 ns", res)
+            "over pairs of adjacent runs on the same grid) <= 25 ns", res)
 
     res = []
     for name in scen:
