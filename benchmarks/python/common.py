@@ -3,6 +3,7 @@
 import json
 import os
 import statistics
+import subprocess
 import time
 from pathlib import Path
 
@@ -105,3 +106,30 @@ def write_results(name, records):
 
 def slug(*parts):
     return "_".join(str(p).replace(" ", "").replace(".", "p").replace("-", "m") for p in parts)
+
+
+class Server:
+    """A Rust runner in `--serve` mode (target/release/EXE): `times(request)` sends one line and
+    returns the wall times it answers with, so that a Python runner can time ours right after
+    each of its own runs and compare runs made at the same moments of a machine whose speed
+    drifts. No times when the runner is not built."""
+
+    def __init__(self, exe):
+        path = ROOT / "target" / "release" / exe
+        self.proc = None
+        if path.exists():
+            self.proc = subprocess.Popen(
+                [str(path), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+            )
+
+    def times(self, request):
+        if self.proc is None:
+            return []
+        self.proc.stdin.write(request + "\n")
+        self.proc.stdin.flush()
+        return [float(v) for v in self.proc.stdout.readline().split()]
+
+    def close(self):
+        if self.proc is not None:
+            self.proc.stdin.close()
+            self.proc.wait()

@@ -13,10 +13,17 @@ fmi2SetupExperiment and to CVODE.
 
 Grids: the 1 ms and 0.1 ms output grids (CVode to each point, CV_NORMAL), and t_end only (one
 CVode call; its error from an untimed run with the same steps sampled on the 1 ms grid).
+
+Right after each configuration, ours runs on the same grid at each of its tolerances (b, the
+FMU's Co-Simulation loop, through `fmu_cs_native --serve`; to t_end only a, the Rust API auto,
+through `rust_api --serve`), recorded with the configuration as `ours_interleaved` (rtol ->
+median): the ratio CVODE / ours then compares runs made within seconds of each other, on a
+machine whose speed drifts by up to 2x within minutes.
 """
 
 import json
 import os
+import statistics
 import subprocess
 import sys
 
@@ -56,8 +63,27 @@ def interface(system):
     return args, variables
 
 
+# Runs of ours timed right after each CVODE configuration.
+OURS_RUNS = 5
+
+
+def ours_interleaved(servers, sc, h, rtols):
+    """rtol -> median wall time of ours on the grid `h` (0: to t_end only), timed now."""
+    b, a = servers
+    out = {}
+    for rtol in rtols:
+        if h > 0:
+            times = b.times(f"{sc['name']} {rtol!r} {h!r} {OURS_RUNS}")
+        else:
+            times = a.times(f"{sc['name']} {OURS_RUNS} {rtol!r}")
+        if times:
+            out[repr(rtol)] = statistics.median(times)
+    return out
+
+
 def main():
     cfg = common.load_config()
+    servers = (common.Server("fmu_cs_native"), common.Server("rust_api"))
     exe = os.environ.get("BENCH_CVODE_ME", str(common.OUT / "cvode_me"))
     rtols = cfg.get("cvode_rtols") or cfg["rtols"]
     h_ref = cfg["output_step"]
@@ -114,9 +140,12 @@ def main():
                     )
                     if h == 0:
                         rec["traj_h"] = h_ref
+                    rec["ours_interleaved"] = ours_interleaved(servers, sc, h, cfg["rtols"])
                     records.append(rec)
                     print(f"{label}: {rec['median_s']*1e3:9.3f} ms ({rec['steps']} steps, "
                           f"{rec['rhs_evals']} rhs, {rec['jac_evals']} jac)", flush=True)
+    for server in servers:
+        server.close()
     common.write_results("i_cvode_me", records)
 
 

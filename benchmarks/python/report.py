@@ -137,7 +137,7 @@ def ok(b):
 def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
     """Ours (b on a grid, a to t_end only) against native CVODE (i) at equal or smaller error."""
     if not pick(group="i"):
-        return
+        return []
     h_ref = cfg["output_step"]
     w("## Ours against native CVODE (i) at equal or smaller error")
     w("")
@@ -146,12 +146,16 @@ def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
       "fmi2DoStep. CVODE: the fastest of its runs on the same grid, either Jacobian and any rtol of its "
       "ladder, whose error is <= ours (the rule of the targets below: the same error measure against the "
       "same reference, with a margin of 1e-7 relative); when none is that accurate, the fastest run, flagged "
-      "'less accurate' (the ratio is then a lower bound). Ratio = CVODE's median / ours.")
+      "'less accurate' (the ratio is then a lower bound). Ratio = CVODE's median / ours, where ours is "
+      "the median of the runs of ours timed right after that CVODE configuration (5 runs, same grid and "
+      "rtol; 'ours, same moments'), so that both are measured within seconds of each other; ours' "
+      "median over its own group is given beside it.")
     w("")
-    w("| scenario | output | ours | rtol | median | error | CVODE at equal or smaller error | rtol | median | "
-      "error | CVODE / ours |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|")
+    w("| scenario | output | ours | rtol | median | ours, same moments | error | CVODE at equal or smaller "
+      "error | rtol | median | error | CVODE / ours |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|")
     picked = []
+    rows = []
     for name in scen:
         for h in (h_ref, h_ref / 10, 0.0):
             for rtol in cfg["rtols"]:
@@ -162,17 +166,20 @@ def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
                 o = ours[0]
                 c, eq_err = fastest_at_error(pick(group="i", sc=name, h=h), o["error"])
                 if c is None:
-                    w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | "
+                    w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | | "
                       f"{fmt_e(o['error'])} | no CVODE run | | | | |")
                     continue
                 picked.append(c)
                 jac = c["runner"].split(", ")[-1]
-                w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | "
+                same = (c.get("ours_interleaved") or {}).get(repr(rtol))
+                ratio = c["median_s"] / (same or o["median_s"])
+                rows.append((name, h, rtol, ratio, eq_err))
+                w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | {fmt_t(same)} | "
                   f"{fmt_e(o['error'])} | {jac}{'' if eq_err else ' (less accurate)'} | {c['rtol']:g} | "
-                  f"{fmt_t(c['median_s'])} | {fmt_e(c['error'])} | {c['median_s'] / o['median_s']:.3g} |")
+                  f"{fmt_t(c['median_s'])} | {fmt_e(c['error'])} | {ratio:.3g} |")
     w("")
     if not picked:
-        return
+        return rows
     w("Where CVODE's time goes, for the runs picked above: steps, fmi2GetDerivatives calls, Jacobians (with "
       "the FMU Jacobian one fmi2GetDirectionalDerivative call per state each), LU factorizations (CVODE's "
       "linear solver setups), Newton iterations and convergence failures, error test failures, and the "
@@ -192,6 +199,7 @@ def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
           f"{fmt_i(c.get('nonlin_iters'))} | {fmt_i(c.get('nonlin_conv_fails'))} | {fmt_i(c.get('err_test_fails'))} | "
           f"{fmt_t(c['median_s'] / c['steps']) if c['steps'] else '-'} |")
     w("")
+    return rows
 
 
 def main():
@@ -375,7 +383,7 @@ def main():
               f"{fmt_i(r['steps'])} | {fmt_i(r['rhs_evals'])} | {fmt_i(r['jac_evals'])} | {fmt_e(r['error'])} | {sp_ratio} |")
         w("")
 
-    cvode_table(w, scen, cfg, pick, timed, fastest_at_error)
+    cvode_rows = cvode_table(w, scen, cfg, pick, timed, fastest_at_error)
 
     # targets
     w("## Targets")
@@ -395,6 +403,13 @@ def main():
         for _, text in results:
             w(f"- {text}")
         w("")
+
+    res = [(ratio >= 10, f"{name}, {fmt_out(h)}: CVODE / ours {ratio:.3g}"
+            f"{'' if eq_err else ' (CVODE less accurate)'} (target >= 10x)")
+           for name, h, rtol, ratio, eq_err in cvode_rows if rtol == rt and h in (h_ref, 0.0)]
+    if res:
+        verdict("ours >= 10x native CVODE at equal or smaller error, 1 ms grid and t_end only (ratios of "
+                "runs timed right after each other)", res)
 
     res = []
     for name in scen:

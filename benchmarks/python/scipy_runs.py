@@ -10,7 +10,6 @@ reference independently.
 
 import json
 import statistics
-import subprocess
 import sys
 import time
 import warnings
@@ -73,32 +72,18 @@ def solve(sc, method, rtol, t_eval, limit=None):
     return sol, cls.steps
 
 
-class RustA:
-    """Our integrator (a) at the default settings in a helper process (`rust_api --serve`),
-    timed right after each SciPy run to t_end: the ratio of the two then compares runs made at
-    the same moments, on a machine whose speed drifts by tens of percent within minutes."""
+class RustA(common.Server):
+    """Our integrator (a) at the default settings (`rust_api --serve`), timed right after each
+    SciPy run to t_end: the ratio of the two then compares runs made at the same moments, on a
+    machine whose speed drifts by tens of percent within minutes."""
 
     RUNS = 5
 
     def __init__(self):
-        exe = common.ROOT / "target" / "release" / "rust_api"
-        self.proc = None
-        if exe.exists():
-            self.proc = subprocess.Popen(
-                [str(exe), "--serve"], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
-            )
+        super().__init__("rust_api")
 
     def times(self, name):
-        if self.proc is None:
-            return []
-        self.proc.stdin.write(f"{name} {self.RUNS}\n")
-        self.proc.stdin.flush()
-        return [float(v) for v in self.proc.stdout.readline().split()]
-
-    def close(self):
-        if self.proc is not None:
-            self.proc.stdin.close()
-            self.proc.wait()
+        return super().times(f"{name} {self.RUNS}")
 
 
 # Runs to t_end only (the time of the target against SciPy): more than reps() up to this long.

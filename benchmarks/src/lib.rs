@@ -126,6 +126,25 @@ pub fn time_runs<R>(min_reps: usize, mut f: impl FnMut() -> R) -> (Vec<f64>, R) 
     (times, last)
 }
 
+/// Answers timing requests from a runner that alternates them with its own runs (so that a
+/// ratio compares runs made at the same moments of a machine whose speed drifts): reads lines
+/// from stdin, passes each line's words to `answer` and writes the times it returns (seconds,
+/// one line); an empty line, and `usage` on stderr, for a request it cannot serve.
+pub fn serve(usage: &str, mut answer: impl FnMut(&[&str]) -> Option<Vec<f64>>) {
+    use std::io::{BufRead, Write};
+    let stdout = std::io::stdout();
+    for line in std::io::stdin().lock().lines() {
+        let line = line.expect("read stdin");
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let times = answer(&words).unwrap_or_else(|| {
+            eprintln!("cannot serve '{line}' ({usage})");
+            Vec::new()
+        });
+        let text: Vec<String> = times.iter().map(|t| format!("{t:e}")).collect();
+        writeln!(stdout.lock(), "{}", text.join(" ")).expect("write stdout");
+    }
+}
+
 /// Times `fa` and `fb` alternately, after one warm-up call of each: at least `min_reps` pairs
 /// and, for fast cases, more until 0.6 s have been spent (at most 1000 pairs). A machine whose
 /// speed drifts during the run (a shared host) then slows both alike, so their ratio holds.

@@ -3,11 +3,11 @@
 //! Per scenario, tolerance and method: one call to `t_end` (no output), and calls at every
 //! output point of the 1 ms and 0.1 ms grids, copying the state out each time.
 //!
-//! `--serve`: reads lines `SCENARIO K` from stdin and answers each with the wall times of `K`
-//! runs of the default configuration (auto, the first rtol, to t_end only), one line of
-//! seconds (an empty line, and a message on stderr, for a request it cannot serve). The SciPy
-//! runner alternates these with its own runs, so that the ratio of the two is measured at the
-//! same moments of a machine whose speed drifts.
+//! `--serve`: reads lines `SCENARIO K [RTOL]` from stdin and answers each with the wall times
+//! of `K` runs of auto to t_end only (at RTOL, default the first rtol), one line of seconds (an
+//! empty line, and a message on stderr, for a request it cannot serve). The SciPy and CVODE
+//! runners alternate these with their own runs, so that the ratio of the two is measured at
+//! the same moments of a machine whose speed drifts.
 
 use benchmarks::{
     fmt_g, load_config, min_reps, save_traj, slug, time_pairs, time_runs, write_results, Record,
@@ -219,27 +219,23 @@ where
 }
 
 fn serve() {
-    use std::io::{BufRead, Write};
     let cfg = benchmarks::load_all();
-    let rtol = cfg.rtols[0];
-    let stdout = std::io::stdout();
-    for line in std::io::stdin().lock().lines() {
-        let line = line.expect("read stdin");
-        let mut it = line.split_whitespace();
-        let name = it.next().unwrap_or("");
-        let k = it.next().and_then(|k| k.parse().ok());
-        let sc = cfg.scenarios.iter().find(|s| s.name == name);
-        let times = match (sc, k) {
-            (Some(sc), Some(k)) if sc.system == "alpha" => default_times::<4>(sc, rtol, k),
-            (Some(sc), Some(k)) if sc.system == "beta" => default_times::<6>(sc, rtol, k),
-            _ => {
-                eprintln!("rust_api --serve: cannot serve '{line}' (SCENARIO K)");
-                Vec::new()
-            }
+    benchmarks::serve("rust_api --serve: SCENARIO K [RTOL]", |words| {
+        let sc = cfg
+            .scenarios
+            .iter()
+            .find(|s| Some(&s.name.as_str()) == words.first())?;
+        let k = words.get(1)?.parse().ok()?;
+        let rtol = match words.get(2) {
+            Some(r) => r.parse().ok()?,
+            None => cfg.rtols[0],
         };
-        let text: Vec<String> = times.iter().map(|t| format!("{t:e}")).collect();
-        writeln!(stdout.lock(), "{}", text.join(" ")).expect("write stdout");
-    }
+        match sc.system.as_str() {
+            "alpha" => Some(default_times::<4>(sc, rtol, k)),
+            "beta" => Some(default_times::<6>(sc, rtol, k)),
+            _ => None,
+        }
+    });
 }
 
 fn main() {
