@@ -128,21 +128,41 @@ pub fn time_runs<R>(min_reps: usize, mut f: impl FnMut() -> R) -> (Vec<f64>, R) 
 
 /// Answers timing requests from a runner that alternates them with its own runs (so that a
 /// ratio compares runs made at the same moments of a machine whose speed drifts): reads lines
-/// from stdin, passes each line's words to `answer` and writes the times it returns (seconds,
-/// one line); an empty line, and `usage` on stderr, for a request it cannot serve.
-pub fn serve(usage: &str, mut answer: impl FnMut(&[&str]) -> Option<Vec<f64>>) {
+/// from stdin whose first word names a scenario (any of scenarios.json), passes it and the
+/// other words to `answer` and writes the times it returns (seconds, one line); an empty line,
+/// and `usage` on stderr, for a request it cannot serve.
+pub fn serve(usage: &str, mut answer: impl FnMut(&Config, &Scenario, &[&str]) -> Option<Vec<f64>>) {
     use std::io::{BufRead, Write};
+    let cfg = load_all();
     let stdout = std::io::stdout();
     for line in std::io::stdin().lock().lines() {
         let line = line.expect("read stdin");
         let words: Vec<&str> = line.split_whitespace().collect();
-        let times = answer(&words).unwrap_or_else(|| {
-            eprintln!("cannot serve '{line}' ({usage})");
-            Vec::new()
-        });
+        let times = words
+            .split_first()
+            .and_then(|(name, rest)| {
+                let sc = cfg.scenarios.iter().find(|s| s.name == *name)?;
+                answer(&cfg, sc, rest)
+            })
+            .unwrap_or_else(|| {
+                eprintln!("cannot serve '{line}' ({usage})");
+                Vec::new()
+            });
         let text: Vec<String> = times.iter().map(|t| format!("{t:e}")).collect();
         writeln!(stdout.lock(), "{}", text.join(" ")).expect("write stdout");
     }
+}
+
+/// One warm-up call of `f`, then the wall times of `k` calls.
+pub fn time_k(k: usize, mut f: impl FnMut()) -> Vec<f64> {
+    f();
+    (0..k)
+        .map(|_| {
+            let t0 = Instant::now();
+            f();
+            t0.elapsed().as_secs_f64()
+        })
+        .collect()
 }
 
 /// Times `fa` and `fb` alternately, after one warm-up call of each: at least `min_reps` pairs

@@ -532,31 +532,22 @@ fn main() {
     }
 
     if args.get(1).map(String::as_str) == Some("--serve") {
-        let all = benchmarks::load_all();
-        benchmarks::serve("fmu_cs_native --serve: SCENARIO RTOL H K", |words| {
-            let sc = all
-                .scenarios
-                .iter()
-                .find(|s| Some(&s.name.as_str()) == words.first())?;
-            let rtol: f64 = words.get(1)?.parse().ok()?;
-            // A grid: b has no run to t_end only.
-            let h = words.get(2)?.parse().ok().filter(|h: &f64| *h > 0.0)?;
-            let k: usize = words.get(3)?.parse().ok()?;
-            let fmu = get(&sc.system);
-            let vrs: Vec<u32> = states(&sc.system).iter().map(|n| fmu.vr(n)).collect();
-            let n = sc.n_intervals(h);
-            let mut buf = Vec::with_capacity((n + 1) * vrs.len());
-            fmu.run(sc, rtol, n, &vrs, &mut buf);
-            Some(
-                (0..k)
-                    .map(|_| {
-                        let t0 = std::time::Instant::now();
-                        fmu.run(sc, rtol, n, &vrs, &mut buf);
-                        t0.elapsed().as_secs_f64()
-                    })
-                    .collect(),
-            )
-        });
+        benchmarks::serve(
+            "fmu_cs_native --serve: SCENARIO RTOL H K",
+            |_, sc, words| {
+                let rtol: f64 = words.first()?.parse().ok()?;
+                // A grid: b has no run to t_end only.
+                let h = words.get(1)?.parse().ok().filter(|h: &f64| *h > 0.0)?;
+                let k: usize = words.get(2)?.parse().ok()?;
+                let fmu = get(&sc.system);
+                let vrs: Vec<u32> = states(&sc.system).iter().map(|n| fmu.vr(n)).collect();
+                let n = sc.n_intervals(h);
+                let mut buf = Vec::with_capacity((n + 1) * vrs.len());
+                Some(benchmarks::time_k(k, || {
+                    fmu.run(sc, rtol, n, &vrs, &mut buf)
+                }))
+            },
+        );
         return;
     }
 

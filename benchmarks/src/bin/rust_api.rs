@@ -207,26 +207,17 @@ where
 {
     let stage: Stage<N> = sc.stage();
     let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
-    let run = || run_end(&stage, settings, sc.t_end).expect("the default run succeeds");
-    run();
-    (0..k)
-        .map(|_| {
-            let t0 = std::time::Instant::now();
-            std::hint::black_box(run());
-            t0.elapsed().as_secs_f64()
-        })
-        .collect()
+    benchmarks::time_k(k, || {
+        std::hint::black_box(
+            run_end(&stage, settings, sc.t_end).expect("the default run succeeds"),
+        );
+    })
 }
 
 fn serve() {
-    let cfg = benchmarks::load_all();
-    benchmarks::serve("rust_api --serve: SCENARIO K [RTOL]", |words| {
-        let sc = cfg
-            .scenarios
-            .iter()
-            .find(|s| Some(&s.name.as_str()) == words.first())?;
-        let k = words.get(1)?.parse().ok()?;
-        let rtol = match words.get(2) {
+    benchmarks::serve("rust_api --serve: SCENARIO K [RTOL]", |cfg, sc, words| {
+        let k = words.first()?.parse().ok()?;
+        let rtol = match words.get(1) {
             Some(r) => r.parse().ok()?,
             None => cfg.rtols[0],
         };
