@@ -22,10 +22,11 @@ pub trait OdeSystem<const N: usize> {
     }
 
     /// Rows `i` of the Jacobian that are unit vectors `e_j`, `j != i`, whatever the state
-    /// (`f_i = x_j + g(t)`: a position and its velocity, an integral and its integrand), with
-    /// no cycle among them. The Rosenbrock methods eliminate them first from their iteration
-    /// matrix, without a pivot search. The default, none, searches every pivot.
-    const UNIT_ROWS: &'static [usize] = &[];
+    /// (`f_i = x_j + g(t)`: a position and its velocity, an integral and its integrand), as
+    /// pairs `(i, j)`, each listed after the pair of row `j` if `j` is one of them (so no
+    /// cycle). The Rosenbrock methods eliminate them from their iteration matrix first, which
+    /// leaves a smaller system to invert. The default, none, inverts the whole matrix.
+    const UNIT_ROWS: &'static [(usize, usize)] = &[];
 
     /// Which smooth piece of `f` the point `(t, x)` lies in: `f` must be smooth while the value
     /// stays the same and may have a kink where it changes (LuGre's `|v|` at `v = 0`). The

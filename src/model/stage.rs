@@ -289,9 +289,9 @@ impl<const N: usize> Stage<N> {
 
 impl OdeSystem<4> for Alpha {
     /// `q_t' = v_t`, `e_int' = q_t - r` (docs/MODEL.md Eq. (8)).
-    const UNIT_ROWS: &'static [usize] = &[
-        index_in(&ALPHA_STATES, StateVar::Qt),
-        index_in(&ALPHA_STATES, StateVar::Eint),
+    const UNIT_ROWS: &'static [(usize, usize)] = &[
+        unit_row(&ALPHA_STATES, StateVar::Qt, StateVar::Vt),
+        unit_row(&ALPHA_STATES, StateVar::Eint, StateVar::Qt),
     ];
 
     #[inline]
@@ -339,6 +339,15 @@ impl OdeSystem<4> for Alpha {
     }
 }
 
+/// The unit row `(row of derivative, column of state)` of `derivative' = state`.
+const fn unit_row<const N: usize>(
+    states: &[StateVar; N],
+    derivative: StateVar,
+    state: StateVar,
+) -> (usize, usize) {
+    (index_in(states, derivative), index_in(states, state))
+}
+
 /// `0`, `1`, `2` for a negative, zero, positive sliding velocity.
 #[inline]
 fn sign_piece(v: f64) -> u32 {
@@ -347,10 +356,10 @@ fn sign_piece(v: f64) -> u32 {
 
 impl OdeSystem<6> for Beta {
     /// `q_t' = v_t`, `q_b' = v_b`, `e_int' = q_t - r` (docs/MODEL.md Eq. (8)).
-    const UNIT_ROWS: &'static [usize] = &[
-        index_in(&BETA_STATES, StateVar::Qt),
-        index_in(&BETA_STATES, StateVar::Qb),
-        index_in(&BETA_STATES, StateVar::Eint),
+    const UNIT_ROWS: &'static [(usize, usize)] = &[
+        unit_row(&BETA_STATES, StateVar::Qt, StateVar::Vt),
+        unit_row(&BETA_STATES, StateVar::Qb, StateVar::Vb),
+        unit_row(&BETA_STATES, StateVar::Eint, StateVar::Qt),
     ];
 
     #[inline]

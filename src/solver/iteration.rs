@@ -20,28 +20,164 @@ impl<const N: usize> Solver<N> {
 }
 
 /// `I/(gamma h) - J` of a method with diagonal coefficient `gamma`, inverted; `None` if
-/// singular or not finite. `unit_rows` are rows of `J` that are unit vectors `e_j` (`j` not the
-/// row, no cycles: [`OdeSystem::UNIT_ROWS`](crate::ode::OdeSystem::UNIT_ROWS)): while
-/// `1/(gamma h)` is the largest element of such a row of the matrix, it is taken as a pivot
-/// first, without a search, which reduces the system to the remaining unknowns (a second-order
-/// system to its velocities: `I/(gamma h) - J_vv - gamma h J_vq`); the other pivots are searched
-/// (partial pivoting). The inverse does not depend on the hint being right, only the choice of
-/// pivots does.
-///
-/// In-place Gauss-Jordan elimination (`N^3` multiply-adds), once per step: cheaper than an LU
-/// followed by `N` solves for the columns of the inverse. It runs on the rows of `M^T` (the
-/// columns of `M` in nalgebra's column-major storage), which gives `(M^T)^-1 = (M^-1)^T` row by
-/// row, that is `M^-1` in the same storage: no transposition either way. The pivot rows are not
-/// swapped but recorded: after the pivot at row `p`, column `c`, row `p` stands for unknown `c`
-/// and column `c` for equation `p`, so the inverse is read off at the end with both
-/// permutations (none when every pivot was on the diagonal).
+/// singular or not finite. `unit_rows` are the rows `i` of `J` that are unit vectors `e_j`, as
+/// pairs `(i, j)` ([`OdeSystem::UNIT_ROWS`](crate::ode::OdeSystem::UNIT_ROWS)). While
+/// `gamma h <= 1` they are eliminated first ([`reduced`]); a longer step, or a system without
+/// them, takes Gauss-Jordan elimination with partial pivoting ([`searched`]).
 pub(super) fn factor<const N: usize>(
     jac: &SMatrix<f64, N, N>,
     h: f64,
     gamma: f64,
-    unit_rows: &[usize],
+    unit_rows: &[(usize, usize)],
 ) -> Option<Solver<N>> {
-    let d = 1.0 / (gamma * h);
+    let gh = gamma * h;
+    let inv = match reduced(jac, gh, unit_rows) {
+        Some(inv) => inv,
+        None => searched(jac, 1.0 / gh)?,
+    };
+    super::finite_m(&inv).then_some(Solver { inv })
+}
+
+/// The inverse with the unit rows eliminated first: row `i` reads `x_i / (gamma h) - x_j = b_i`,
+/// so `x_i = gamma h (b_i + x_j)`, and along a chain of unit rows (`e_int -> q_t -> v_t`)
+/// `x_i = y_i . b + c_i x_e` with `e` not a unit row. Substituted into the other rows, that
+/// leaves `S x_R = T b` for the other unknowns `R` (for a second-order system its velocities
+/// and friction states: 2 unknowns of alpha's 4, 3 of beta's 6), solved by Gauss-Jordan with
+/// partial pivoting; the unit rows' rows of the inverse follow from `R`'s. These are the pivots
+/// the full elimination would take first (`1/(gamma h) >= 1` is then the largest element of a
+/// unit row, which bounds the growth of the other elements), without the `N^3` work on the
+/// whole matrix. `None` (take [`searched`]) for `gamma h > 1`, no unit rows, or a row listed
+/// before the unit row its column names.
+#[inline(always)]
+fn reduced<const N: usize>(
+    jac: &SMatrix<f64, N, N>,
+    gh: f64,
+    unit_rows: &[(usize, usize)],
+) -> Option<SMatrix<f64, N, N>> {
+    // A NaN step goes to the general path, which refuses it.
+    let nu = unit_rows.len();
+    if nu == 0 || nu >= N || gh.is_nan() || gh > 1.0 {
+        return None;
+    }
+    let d = 1.0 / gh;
+    // `unit[i]`: the place of row `i` in `unit_rows`, or `NONE`; `rs`: the other unknowns.
+    const NONE: usize = usize::MAX;
+    let mut unit = [NONE; N];
+    for (a, &(i, j)) in unit_rows.iter().enumerate() {
+        if i >= N || j >= N || i == j || unit[i] != NONE {
+            return None;
+        }
+        debug_assert!(
+            (0..N).all(|k| jac[(i, k)] == if k == j { 1.0 } else { 0.0 }),
+            "row {i} of the Jacobian is not e_{j}"
+        );
+        unit[i] = a;
+    }
+    let mut rs = [0usize; N];
+    let mut place = [0usize; N];
+    let mut nr = 0;
+    for r in 0..N {
+        if unit[r] == NONE {
+            (rs[nr], place[r]) = (r, nr);
+            nr += 1;
+        }
+    }
+    // Unit row `a` (row `i`): `x_i = y_a . b_U + c_a x_e`, `e = rs[end[a]]`, `y_a` over the
+    // unit rows' places.
+    let mut end = [0usize; N];
+    let mut c = [0.0; N];
+    let mut y = [[0.0; N]; N];
+    for (a, &(_, j)) in unit_rows.iter().enumerate() {
+        match unit[j] {
+            NONE => (end[a], c[a]) = (place[j], gh),
+            // A chain that ends in a row listed later: out of order.
+            b if b >= a => return None,
+            b => {
+                (end[a], c[a]) = (end[b], gh * c[b]);
+                let yb = y[b];
+                for (v, w) in y[a].iter_mut().zip(yb).take(nu) {
+                    *v = gh * w;
+                }
+            }
+        }
+        y[a][a] += gh;
+    }
+    // Row `p` of `[S | T]` for unknown `rs[p]`: `sum_s M_rs x_s + sum_a M_ri (y_a . b_U +
+    // c_a x_e) = b_r`, with `M = I/(gamma h) - J`; `S` over the places of `rs`, `T` over `b`.
+    let mut s = [[0.0; N]; N];
+    let mut t = [[0.0; N]; N];
+    for p in 0..nr {
+        let r = rs[p];
+        for q in 0..nr {
+            s[p][q] = -jac[(r, rs[q])];
+        }
+        s[p][p] += d;
+        t[p][r] = 1.0;
+        for (a, &(i, _)) in unit_rows.iter().enumerate() {
+            let m = -jac[(r, i)];
+            s[p][end[a]] += m * c[a];
+            for (k, &(ik, _)) in unit_rows.iter().enumerate() {
+                t[p][ik] -= m * y[a][k];
+            }
+        }
+    }
+    // Gauss-Jordan with partial pivoting on `[S | T]`: row `p` ends as `x` of `rs[p]`.
+    for k in 0..nr {
+        let (mut p, mut best) = (k, s[k][k].abs());
+        // Indexed: the iterator forms compile to a slower elimination as a whole.
+        #[allow(clippy::needless_range_loop)]
+        for q in k + 1..nr {
+            let v = s[q][k].abs();
+            if v > best {
+                (p, best) = (q, v);
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return None;
+        }
+        s.swap(k, p);
+        t.swap(k, p);
+        let inv = 1.0 / s[k][k];
+        let (sk, tk) = (s[k].map(|v| v * inv), t[k].map(|v| v * inv));
+        for q in 0..nr {
+            let f = s[q][k];
+            if q == k {
+                continue;
+            }
+            for col in k..nr {
+                s[q][col] -= f * sk[col];
+            }
+            for col in 0..N {
+                t[q][col] -= f * tk[col];
+            }
+        }
+        (s[k], t[k]) = (sk, tk);
+    }
+    // The rows of the inverse: `R`'s from `T`, a unit row's from the end of its chain.
+    Some(SMatrix::from_fn(|r, k| match unit[r] {
+        NONE => t[place[r]][k],
+        a => y_b(&y[a], unit_rows, k) + c[a] * t[end[a]][k],
+    }))
+}
+
+/// Column `k` of `y` over `b`: its entry at the place of unit row `k`, else 0.
+#[inline(always)]
+fn y_b<const N: usize>(y: &[f64; N], unit_rows: &[(usize, usize)], k: usize) -> f64 {
+    unit_rows
+        .iter()
+        .zip(y)
+        .find_map(|(&(i, _), &v)| (i == k).then_some(v))
+        .unwrap_or(0.0)
+}
+
+/// In-place Gauss-Jordan elimination of `M = I d - J` (`N^3` multiply-adds) with partial
+/// pivoting. It runs on the rows of `M^T` (the columns of `M` in nalgebra's column-major
+/// storage), which gives `(M^T)^-1 = (M^-1)^T` row by row, that is `M^-1` in the same storage:
+/// no transposition either way. The pivot rows are not swapped but recorded: after the pivot at
+/// row `p`, column `c`, row `p` stands for unknown `c` and column `c` for equation `p`, so the
+/// inverse is read off at the end with both permutations (none when every pivot was on the
+/// diagonal).
+fn searched<const N: usize>(jac: &SMatrix<f64, N, N>, d: f64) -> Option<SMatrix<f64, N, N>> {
     let mut a = (SMatrix::<f64, N, N>::from_diagonal_element(d) - jac)
         .data
         .0;
@@ -50,29 +186,9 @@ pub(super) fn factor<const N: usize>(
     let mut col_of = [usize::MAX; N];
     // 1 for a column without a pivot yet, 0 after: the search below without a branch.
     let mut open = [1.0; N];
-    for &i in unit_rows {
-        if i >= N || row_of[i] != usize::MAX {
-            continue;
-        }
-        debug_assert!(
-            (0..N).all(|j| jac[(i, j)] == 0.0 || (j != i && jac[(i, j)] == 1.0)),
-            "row {i} of the Jacobian is not a unit vector"
-        );
-        // Row `i` of `M` (column `i` of `M^T`) must have its diagonal as its largest element
-        // (`1/(gamma h) >= 1` for a unit row), which bounds the growth of the elements the
-        // pivot changes by a factor 2; a longer step searches this pivot too.
-        let largest = a.iter().fold(0.0, |m: f64, col| m.max(col[i].abs()));
-        if largest <= a[i][i].abs() {
-            pivot(&mut a, i, i);
-            (row_of[i], col_of[i], open[i]) = (i, i, 0.0);
-        }
-    }
-    // Each remaining row of `M^T` (column of `M`) takes the largest open element as its
-    // pivot: partial pivoting of `M`.
+    // Each row of `M^T` (column of `M`) takes the largest open element as its pivot: partial
+    // pivoting of `M`.
     for p in 0..N {
-        if col_of[p] != usize::MAX {
-            continue;
-        }
         let (mut c, mut best) = (usize::MAX, 0.0);
         for (j, (v, o)) in a[p].iter().zip(open).enumerate() {
             let v = v.abs() * o;
@@ -87,16 +203,11 @@ pub(super) fn factor<const N: usize>(
         (row_of[c], col_of[p], open[c]) = (p, c, 0.0);
     }
     let diagonal = row_of.iter().enumerate().all(|(c, &p)| p == c);
-    let inv = if diagonal {
+    Some(if diagonal {
         SMatrix::from_data(nalgebra::ArrayStorage(a))
     } else {
         SMatrix::<f64, N, N>::from_fn(|i, j| a[row_of[j]][col_of[i]])
-    };
-    if super::finite_m(&inv) {
-        Some(Solver { inv })
-    } else {
-        None
-    }
+    })
 }
 
 /// One Gauss-Jordan step on the pivot `a[p][c]`: column `c` eliminated from every other row,
@@ -111,8 +222,7 @@ fn pivot<const N: usize>(a: &mut [[f64; N]; N], p: usize, c: usize) {
     // The single elements of a row (its pivot column) are written after the row's vector
     // update, not before: a scalar store followed by a vector load of the same row stalls
     // store forwarding. `pr[c]` is not used by the update (`row[c]` is overwritten).
-    // Rows without an element in the pivot column are left as they are: after a unit row's
-    // pivot (a column of `M^T` with two elements), all but one.
+    // Rows without an element in the pivot column are left as they are.
     for (i, row) in a.iter_mut().enumerate() {
         let f = row[c];
         if i != p && f != 0.0 {
@@ -143,7 +253,7 @@ mod tests {
         jac: &SMatrix<f64, N, N>,
         h: f64,
         gamma: f64,
-        unit_rows: &[usize],
+        unit_rows: &[(usize, usize)],
     ) -> f64 {
         let mut m = -jac;
         for i in 0..N {
@@ -174,17 +284,18 @@ mod tests {
         check(SMatrix::<f64, 1, 1>::new(-3.0), 1e-3, gamma);
     }
 
-    /// The Jacobian patterns of both systems (alpha `[q_t, v_t, z, e_int]`, unit rows 0 and 3;
-    /// beta `[q_t, q_b, v_t, v_b, z, e_int]`, unit rows 0, 1, 5) with stiff entries as large as
-    /// the scenarios' (`k_FI / m_b = 8e4`, `sigma_0 / m_b` up to `4.4e8`, a sticking bearing:
-    /// `dz'/dz = 0`) and sliding ones: with the unit rows first the inverse has the backward
-    /// error of the one that searches every pivot, from steps far below the stiff time scales
-    /// to the 2e4 s a steady state reaches (where `1/(gamma h) < 1` leaves the hint unused).
+    /// The Jacobian patterns of both systems (alpha `[q_t, v_t, z, e_int]`, beta `[q_t, q_b,
+    /// v_t, v_b, z, e_int]`, with their own unit rows) with stiff entries as large as the
+    /// scenarios' (`k_FI / m_b = 8e4`, `sigma_0 / m_b` up to `4.4e8`, a sticking bearing:
+    /// `dz'/dz = 0`) and sliding ones: with the unit rows eliminated first the inverse has the
+    /// backward error of the one that searches every pivot, from steps far below the stiff time
+    /// scales to the 2e4 s a steady state reaches (where `gamma h > 1` takes the general path).
     #[test]
     fn unit_rows_first_is_as_accurate_as_searching_every_pivot() {
-        fn check_all<const N: usize>(j: &SMatrix<f64, N, N>, unit_rows: &[usize]) {
-            for h in [1e-7, 1e-5, 1e-3, 1e-1, 10.0, 1e3, 2e4] {
+        fn check_all<const N: usize>(j: &SMatrix<f64, N, N>, unit_rows: &[(usize, usize)]) {
+            for h in [1e-7, 1e-5, 1e-3, 1e-1, 1.0, 10.0, 1e3, 2e4] {
                 for gamma in [0.5, 0.211_937_563_194_290_14] {
+                    assert_eq!(reduced(j, gamma * h, unit_rows).is_some(), gamma * h <= 1.0);
                     let searched = residual(j, h, gamma, &[]);
                     let hinted = residual(j, h, gamma, unit_rows);
                     assert!(
@@ -194,6 +305,10 @@ mod tests {
                 }
             }
         }
+        let beta_rows = <crate::model::stage::Beta as crate::ode::OdeSystem<6>>::UNIT_ROWS;
+        let alpha_rows = <crate::model::stage::Alpha as crate::ode::OdeSystem<4>>::UNIT_ROWS;
+        assert_eq!(beta_rows, &[(0, 2), (1, 3), (5, 0)]);
+        assert_eq!(alpha_rows, &[(0, 1), (3, 0)]);
         let beta = |kf: f64, s0: f64, dzz: f64, kp: f64| {
             let (mt, mb, c) = (1.0, 0.5, 2.0);
             #[rustfmt::skip]
@@ -213,7 +328,7 @@ mod tests {
             beta(4e4, 2.2e6, -1e3, 2e4),
             beta(1.0, 1.0, 0.0, 0.0),
         ] {
-            check_all(&j, &[0, 1, 5]);
+            check_all(&j, beta_rows);
         }
         // Alpha at rest under the internal controller (`k_p / m`, `k_i / m` on row 1).
         #[rustfmt::skip]
@@ -223,7 +338,18 @@ mod tests {
             0.0, -0.1154, -3619.5, 0.0,
             1.0, 0.0, 0.0, 0.0,
         ]);
-        check_all(&alpha, &[0, 3]);
+        check_all(&alpha, alpha_rows);
+        // A chain listed out of order (`e_int -> q_t` before `q_t -> v_t`), or a row that is
+        // not a unit row's place, leaves the reduction to the general path, which is exact.
+        for rows in [
+            &[(3, 0), (0, 1)][..],
+            &[(0, 1), (0, 2)],
+            &[(4, 1)],
+            &[(1, 1)],
+        ] {
+            assert!(reduced(&alpha, 1e-3, rows).is_none());
+        }
+        assert!(residual(&alpha, 1e-3, 0.5, &[(3, 0), (0, 1)]) < 1e-15);
     }
 
     #[test]
