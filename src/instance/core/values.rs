@@ -259,7 +259,7 @@ where
     /// inputs are set as `set_real` sets them (an unchanged one changes nothing). `false`
     /// changes nothing and leaves the call to `set_real`. The states admitted are those where
     /// `fmi2SetReal` is allowed, so a `true` here needs no call-sequence check.
-    #[inline]
+    #[inline(always)]
     pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
         use FmiState::*;
         let st = self.state;
