@@ -148,8 +148,8 @@ def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
       "same reference, with a margin of 1e-7 relative); when none is that accurate, the fastest run, flagged "
       "'less accurate' (the ratio is then a lower bound). Ratio = CVODE's median / ours, where ours is "
       "the median of the runs of ours timed right after that CVODE configuration (5 runs, same grid and "
-      "rtol; 'ours, same moments'), so that both are measured within seconds of each other; ours' "
-      "median over its own group is given beside it.")
+      f"rtol, after {cfg['serve_warm_up_s']:g} s of untimed runs; 'ours, same moments'), so that both are "
+      "measured within seconds of each other; ours' median over its own group is given beside it.")
     w("")
     w("| scenario | output | ours | rtol | median | ours, same moments | error | CVODE at equal or smaller "
       "error | rtol | median | error | CVODE / ours |")
@@ -297,7 +297,8 @@ def main():
       "either one call to t_end or one call per output point (1 ms, 0.1 ms), copying the state out (the grid runs "
       "alternate with runs to t_end, whose median is the base of the cost per output point). For the "
       "target against SciPy, a (auto, rtol 1e-6, to t_end) also runs 5 times right after each SciPy run to "
-      "t_end, in a helper process (`rust_api --serve`): that ratio compares runs made at the same moments. "
+      f"t_end, in a helper process (`rust_api --serve`, after {cfg['serve_warm_up_s']:g} s of untimed runs): "
+      "that ratio compares runs made at the same moments. "
       "'Rust API rhs alone' (not in the tables): one `Stage::rhs` call timed alone, in sweeps over the states of "
       "the auto run on the 1 ms grid, the unit of the target on the solver's work per evaluation.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "

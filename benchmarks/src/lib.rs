@@ -33,6 +33,8 @@ pub struct Config {
     /// Tolerances of the diffsol runs; `rtols` if empty.
     #[serde(default)]
     pub diffsol_rtols: Vec<f64>,
+    /// Seconds of untimed runs before the timed runs of a served request ([`time_k`]).
+    pub serve_warm_up_s: f64,
     pub scenarios: Vec<Scenario>,
 }
 
@@ -153,9 +155,15 @@ pub fn serve(usage: &str, mut answer: impl FnMut(&Config, &Scenario, &[&str]) ->
     }
 }
 
-/// One warm-up call of `f`, then the wall times of `k` calls.
-pub fn time_k(k: usize, mut f: impl FnMut()) -> Vec<f64> {
+/// Untimed calls of `f` for `warm_up_s` seconds (one at least), then the wall times of `k`
+/// calls. A served request follows another process's runs and a pause: after a single warm-up
+/// call some of its runs met a machine state up to twice as slow (BENCHMARKS.md).
+pub fn time_k(k: usize, warm_up_s: f64, mut f: impl FnMut()) -> Vec<f64> {
+    let start = Instant::now();
     f();
+    while start.elapsed().as_secs_f64() < warm_up_s {
+        f();
+    }
     (0..k)
         .map(|_| {
             let t0 = Instant::now();

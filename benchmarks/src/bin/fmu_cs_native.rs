@@ -534,7 +534,7 @@ fn main() {
     if args.get(1).map(String::as_str) == Some("--serve") {
         benchmarks::serve(
             "fmu_cs_native --serve: SCENARIO RTOL H K",
-            |_, sc, words| {
+            |cfg, sc, words| {
                 let rtol: f64 = words.first()?.parse().ok()?;
                 // A grid: b has no run to t_end only.
                 let h = words.get(1)?.parse().ok().filter(|h: &f64| *h > 0.0)?;
@@ -543,7 +543,7 @@ fn main() {
                 let vrs: Vec<u32> = states(&sc.system).iter().map(|n| fmu.vr(n)).collect();
                 let n = sc.n_intervals(h);
                 let mut buf = Vec::with_capacity((n + 1) * vrs.len());
-                Some(benchmarks::time_k(k, || {
+                Some(benchmarks::time_k(k, cfg.serve_warm_up_s, || {
                     fmu.run(sc, rtol, n, &vrs, &mut buf)
                 }))
             },

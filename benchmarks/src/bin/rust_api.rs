@@ -200,14 +200,14 @@ where
     });
 }
 
-/// Wall times of `k` default runs of `sc` (after one warm-up run).
-fn default_times<const N: usize>(sc: &Scenario, rtol: f64, k: usize) -> Vec<f64>
+/// Wall times of `k` default runs of `sc` (after `warm_up_s` of untimed runs).
+fn default_times<const N: usize>(sc: &Scenario, rtol: f64, k: usize, warm_up_s: f64) -> Vec<f64>
 where
     Stage<N>: StageModel<N>,
 {
     let stage: Stage<N> = sc.stage();
     let settings = Settings::with_nominals(Method::Auto, rtol, &stage.state_nominals());
-    benchmarks::time_k(k, || {
+    benchmarks::time_k(k, warm_up_s, || {
         std::hint::black_box(
             run_end(&stage, settings, sc.t_end).expect("the default run succeeds"),
         );
@@ -222,8 +222,8 @@ fn serve() {
             None => cfg.rtols[0],
         };
         match sc.system.as_str() {
-            "alpha" => Some(default_times::<4>(sc, rtol, k)),
-            "beta" => Some(default_times::<6>(sc, rtol, k)),
+            "alpha" => Some(default_times::<4>(sc, rtol, k, cfg.serve_warm_up_s)),
+            "beta" => Some(default_times::<6>(sc, rtol, k, cfg.serve_warm_up_s)),
             _ => None,
         }
     });
