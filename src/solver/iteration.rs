@@ -42,12 +42,13 @@ pub(super) fn factor<const N: usize>(
 /// so `x_i = gamma h (b_i + x_j)`, and along a chain of unit rows (`e_int -> q_t -> v_t`)
 /// `x_i = y_i . b + c_i x_e` with `e` not a unit row. Substituted into the other rows, that
 /// leaves `S x_R = T b` for the other unknowns `R` (for a second-order system its velocities
-/// and friction states: 2 unknowns of alpha's 4, 3 of beta's 6), solved by Gauss-Jordan with
-/// partial pivoting; the unit rows' rows of the inverse follow from `R`'s. These are the pivots
-/// the full elimination would take first (`1/(gamma h) >= 1` is then the largest element of a
-/// unit row, which bounds the growth of the other elements), without the `N^3` work on the
-/// whole matrix. `None` (take [`searched`]) for `gamma h > 1`, no unit rows, or a row listed
-/// before the unit row its column names.
+/// and friction states: 2 unknowns of alpha's 4, 3 of beta's 6), solved with the checked
+/// closed-form inverse of `S` ([`inverse3`]); the unit rows' rows of the inverse follow from
+/// `R`'s. These are the pivots the full elimination would take first (`1/(gamma h) >= 1` is
+/// then the largest element of a unit row, which bounds the growth of the other elements),
+/// without the `N^3` work on the whole matrix. `None` (take [`searched`]) for `gamma h > 1`, no
+/// unit rows, more than 3 other unknowns, an `S` that fails the check, or a row listed before
+/// the unit row its column names.
 #[inline(always)]
 fn reduced<const N: usize>(
     jac: &SMatrix<f64, N, N>,
@@ -121,43 +122,62 @@ fn reduced<const N: usize>(
             }
         }
     }
-    // Gauss-Jordan with partial pivoting on `[S | T]`: row `p` ends as `x` of `rs[p]`.
-    for k in 0..nr {
-        let (mut p, mut best) = (k, s[k][k].abs());
-        // Indexed: the iterator forms compile to a slower elimination as a whole.
-        #[allow(clippy::needless_range_loop)]
-        for q in k + 1..nr {
-            let v = s[q][k].abs();
-            if v > best {
-                (p, best) = (q, v);
-            }
-        }
-        if !(best > 0.0 && best.is_finite()) {
-            return None;
-        }
-        s.swap(k, p);
-        t.swap(k, p);
-        let inv = 1.0 / s[k][k];
-        let (sk, tk) = (s[k].map(|v| v * inv), t[k].map(|v| v * inv));
+    // `S` inverted in closed form (`nr <= 3`, padded with the identity), then `x_R = S^-1 T b`.
+    let si = inverse3(&s, nr)?;
+    let mut xr = [[0.0; N]; N];
+    for p in 0..nr {
         for q in 0..nr {
-            let f = s[q][k];
-            if q == k {
-                continue;
-            }
-            for col in k..nr {
-                s[q][col] -= f * sk[col];
-            }
-            for col in 0..N {
-                t[q][col] -= f * tk[col];
+            for (v, w) in xr[p].iter_mut().zip(t[q]) {
+                *v += si[p][q] * w;
             }
         }
-        (s[k], t[k]) = (sk, tk);
     }
-    // The rows of the inverse: `R`'s from `T`, a unit row's from the end of its chain.
+    // The rows of the inverse: `R`'s from `x_R`, a unit row's from the end of its chain.
     Some(SMatrix::from_fn(|r, k| match unit[r] {
-        NONE => t[place[r]][k],
-        a => y_b(&y[a], unit_rows, k) + c[a] * t[end[a]][k],
+        NONE => xr[place[r]][k],
+        a => y_b(&y[a], unit_rows, k) + c[a] * xr[end[a]][k],
     }))
+}
+
+/// The inverse of the leading `nr x nr` block of `s` (`nr <= 3`), padded with the identity to
+/// 3 x 3, from its adjugate: every entry at once and one division, a short chain next to
+/// elimination's dependent pivots. It is checked, not trusted: `None` (and [`searched`] takes
+/// the matrix) unless every entry of `block * inverse - I` is within `RESIDUAL_MAX` of the
+/// sum of its terms' sizes, which a singular, non-finite or badly conditioned block fails.
+#[inline(always)]
+fn inverse3<const N: usize>(s: &[[f64; N]; N], nr: usize) -> Option<[[f64; 3]; 3]> {
+    const RESIDUAL_MAX: f64 = 1e-12;
+    if nr > 3 {
+        return None;
+    }
+    let m: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| match (i < nr && j < nr, i == j) {
+            (true, _) => s[i][j],
+            (false, true) => 1.0,
+            (false, false) => 0.0,
+        })
+    });
+    // Cyclic indices give the signed cofactors directly.
+    let cof: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+        std::array::from_fn(|j| {
+            let (j1, j2) = ((j + 1) % 3, (j + 2) % 3);
+            m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1]
+        })
+    });
+    let det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
+    let inv = 1.0 / det;
+    let x: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| cof[j][i] * inv));
+    // Every entry of `m x - I` against the sum of its terms' sizes: the componentwise backward
+    // error, whatever the scaling of the rows.
+    let ok = (0..9).all(|n| {
+        let (i, j) = (n / 3, n % 3);
+        let terms = [0, 1, 2].map(|k| m[i][k] * x[k][j]);
+        let size: f64 = terms.iter().map(|v| v.abs()).sum();
+        let e = terms[0] + terms[1] + terms[2] - if i == j { 1.0 } else { 0.0 };
+        e.abs() <= RESIDUAL_MAX * size
+    });
+    (ok && super::finite_m(&SMatrix::from(x))).then_some(x)
 }
 
 /// Column `k` of `y` over `b`: its entry at the place of unit row `k`, else 0.
@@ -350,6 +370,49 @@ mod tests {
             assert!(reduced(&alpha, 1e-3, rows).is_none());
         }
         assert!(residual(&alpha, 1e-3, 0.5, &[(3, 0), (0, 1)]) < 1e-15);
+    }
+
+    /// The closed form returns the inverse of a regular block (padded for `nr < 3`) and refuses
+    /// a singular or non-finite one, which then goes to [`searched`].
+    #[test]
+    fn closed_form_inverse_is_checked() {
+        let block = |rows: [[f64; 3]; 3]| {
+            let mut s = [[0.0; 4]; 4];
+            for (r, row) in s.iter_mut().zip(rows) {
+                r[..3].copy_from_slice(&row);
+            }
+            s
+        };
+        let s = block([[4.0, 1.0, -2.0], [0.5, 3.0, 1.0], [-1.0, 2.0, 5.0]]);
+        let x = inverse3(&s, 3).expect("regular");
+        for (n, (row, i)) in s
+            .iter()
+            .flat_map(|r| [(r, 0), (r, 1), (r, 2)])
+            .take(9)
+            .enumerate()
+        {
+            let e: f64 = (0..3).map(|k| row[k] * x[k][i]).sum();
+            let want = if n / 3 == i { 1.0 } else { 0.0 };
+            assert!((e - want).abs() < 1e-15, "{n}: {e}");
+        }
+        // 2 x 2: [[2, 1], [1, 1]]^-1 = [[1, -1], [-1, 2]], the padding stays the identity.
+        let x = inverse3(
+            &block([[2.0, 1.0, 9.0], [1.0, 1.0, 9.0], [9.0, 9.0, 9.0]]),
+            2,
+        )
+        .unwrap();
+        assert_eq!(x, [[1.0, -1.0, 0.0], [-1.0, 2.0, 0.0], [0.0, 0.0, 1.0]]);
+        for rows in [
+            [[1.0, 2.0, 3.0], [2.0, 4.0, 6.0], [1.0, 0.0, 1.0]],
+            [[1.0, 0.0, 0.0], [0.0, f64::NAN, 0.0], [0.0, 0.0, 1.0]],
+            [[1.0, 0.0, 0.0], [0.0, f64::INFINITY, 0.0], [0.0, 0.0, 1.0]],
+        ] {
+            assert!(inverse3(&block(rows), 3).is_none(), "{rows:?}");
+        }
+        assert!(
+            inverse3(&[[1.0; 4]; 4], 4).is_none(),
+            "more than 3 unknowns"
+        );
     }
 
     #[test]
