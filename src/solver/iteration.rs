@@ -385,15 +385,11 @@ mod tests {
         };
         let s = block([[4.0, 1.0, -2.0], [0.5, 3.0, 1.0], [-1.0, 2.0, 5.0]]);
         let x = inverse3(&s, 3).expect("regular");
-        for (n, (row, i)) in s
-            .iter()
-            .flat_map(|r| [(r, 0), (r, 1), (r, 2)])
-            .take(9)
-            .enumerate()
-        {
-            let e: f64 = (0..3).map(|k| row[k] * x[k][i]).sum();
-            let want = if n / 3 == i { 1.0 } else { 0.0 };
-            assert!((e - want).abs() < 1e-15, "{n}: {e}");
+        for n in 0..9 {
+            let (i, j) = (n / 3, n % 3);
+            let e: f64 = (0..3).map(|k| s[i][k] * x[k][j]).sum();
+            let want = if i == j { 1.0 } else { 0.0 };
+            assert!((e - want).abs() < 1e-15, "{i} {j}: {e}");
         }
         // 2 x 2: [[2, 1], [1, 1]]^-1 = [[1, -1], [-1, 2]], the padding stays the identity.
         let x = inverse3(
