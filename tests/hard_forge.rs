@@ -426,7 +426,7 @@ fn edits(v: &V, node: bool, strings: &BTreeSet<String>) -> Vec<(String, V)> {
 /// Fields whose every accepted value is one a run can reach with the same visible variables:
 /// they steer the step sizes, so the continuation may differ within the tolerance.
 fn history_field(name: &str) -> bool {
-    const HISTORY: [&str; 14] = [
+    const HISTORY: [&str; 15] = [
         ".dirty",
         ".integrator.h",
         ".integrator.err_old",
@@ -441,6 +441,7 @@ fn history_field(name: &str) -> bool {
         ".integrator.stats",
         ".integrator.f_valid",
         ".integrator.fxn",
+        ".integrator.landing",
     ];
     HISTORY.iter().any(|h| {
         name.find(h)
@@ -564,6 +565,35 @@ fn honest_states(m: &Model, ty: i32) -> Vec<(String, Vec<u8>)> {
         ));
         assert_eq!(unsafe { fmi2Terminate(g.c) }, OK);
         out.push(("terminated".to_string(), g.serialized_state()));
+        // Plant only, with the PID in the master (its input changes at every point): once
+        // stiff, landing steps that share an iteration matrix; after such a step, and with the
+        // next change pending.
+        let p = Fmu::instantiate(md, ty, "honest", false);
+        let vr_off = [vr("use_internal_controller")];
+        let off = unsafe { fmi2SetBoolean(p.c, vr_off.as_ptr(), 1, [0].as_ptr()) };
+        assert_eq!(off, OK);
+        p.init();
+        let errors = [vr("e"), vr("e_int"), vr("e_dot")];
+        // With a disturbance, so that the errors do not settle to rounding noise.
+        let force = |k: u32| {
+            let (s, e) = p.get_real(&errors);
+            assert_eq!(s, OK);
+            let disturbance = 0.5 * (f64::from(k) * 0.02).sin();
+            disturbance - (2e4 * e[0] + 1e5 * e[1] + 300.0 * e[2])
+        };
+        for k in 0..2500 {
+            assert_eq!(p.set_real(&[vr("F_ext")], &[force(k)]), OK);
+            assert_eq!(p.do_step(f64::from(k) * 1e-3, 1e-3), OK);
+        }
+        out.push((
+            "plant only, landing steps".to_string(),
+            p.serialized_state(),
+        ));
+        assert_eq!(p.set_real(&[vr("F_ext")], &[force(2500)]), OK);
+        out.push((
+            "plant only, input changed".to_string(),
+            p.serialized_state(),
+        ));
     } else {
         unsafe {
             assert_eq!(fmi2EnterContinuousTimeMode(f.c), OK);
@@ -948,7 +978,11 @@ fn try_buffer(
     } else {
         let mut worst = (0.0, 0, 0, 0.0, 0.0);
         for (k, ((_, va), (_, vb))) in cont.iter().zip(&h.cont).enumerate() {
+            // Among the variables `close` compares (not the derivatives).
             for (i, (x, y)) in va.iter().zip(vb).enumerate() {
+                if m.derivative[i] {
+                    continue;
+                }
                 let r = (x - y).abs() / (x.abs() + y.abs() + 1e-300);
                 if r > worst.0 {
                     worst = (r, k, i, *x, *y);
@@ -989,6 +1023,18 @@ fn forged_states_are_refused_or_sound() {
                 .into_iter()
                 .map(|(n, b)| prepare(&f, &m, ty, n, b))
                 .collect();
+            for h in honest.iter().filter(|h| h.name.starts_with("plant only")) {
+                let landing = h
+                    .fields
+                    .iter()
+                    .find(|f| f.name.ends_with(".integrator.landing"));
+                let landing = landing.map(|f| at(&h.tree, &f.path));
+                assert!(
+                    landing.is_some_and(|v| !matches!(v, V::Nil)),
+                    "{id}: no landing matrix in '{}'",
+                    h.name
+                );
+            }
             for h in &honest {
                 for fld in &h.fields {
                     let orig = at(&h.tree, &fld.path);

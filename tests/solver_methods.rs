@@ -585,46 +585,62 @@ impl OdeSystem<2> for Driven {
     }
 }
 
-/// An input that changes at every point of a stiff run: `Auto` lands each step with Rodas3
-/// (three right-hand side calls per step instead of Rodas5P's eight), as accurate as the
-/// tolerance asks, and a run serialized after such a step passes the restore check and
-/// continues bit for bit.
+/// An input that changes at every point of a stiff run: `Auto` lands each step with ROS34PW2
+/// (four right-hand side calls per step instead of Rodas5P's eight to ten), most of them with
+/// an iteration matrix formed at an earlier point, as accurate as the tolerance asks. Runs
+/// serialized after each of ten consecutive landing steps (a matrix formed there and re-used
+/// ones) pass the restore check and continue bit for bit; with the matrix formed for another
+/// step size, or dropped, the check refuses them.
 #[test]
-fn input_changes_at_every_point_land_with_rodas3() {
+fn input_changes_at_every_point_land_with_a_shared_matrix() {
     let (h, n, rtol) = (1e-3, 2000u32, 1e-6);
     let u = |k: u32| (f64::from(k) * h * 7.0).sin();
     let s = Settings::with_nominals(Method::Auto, rtol, &Vector2::repeat(1.0));
     let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
     let mut exact = Vector2::new(1.0, 0.0);
     let mut err: f64 = 0.0;
-    let mut copy: Option<Integrator<2>> = None;
+    let mut copies: Vec<Integrator<2>> = Vec::new();
     for k in 0..n {
         ig.input_changed();
         ig.integrate_to(&Driven(u(k)), f64::from(k + 1) * h)
             .unwrap();
         exact = Driven::exact_step(&exact, u(k), h);
         err = err.max((ig.state() - exact).amax());
-        if let Some(c) = copy.as_mut() {
+        for c in copies.iter_mut() {
             c.input_changed();
             c.integrate_to(&Driven(u(k)), f64::from(k + 1) * h).unwrap();
             assert_eq!(c.state().map(f64::to_bits), ig.state().map(f64::to_bits));
-        } else if k == n / 2 {
+        }
+        if (n / 2..n / 2 + 10).contains(&k) {
             let json = serde_json::to_string(&ig).unwrap();
             let c: Integrator<2> = serde_json::from_str(&json).unwrap();
             c.check_restored(&Driven(u(k)), ig.t(), &ig.state(), true)
                 .expect("a state after a landing step is one a run produces");
-            copy = Some(c);
+            copies.push(c);
+            let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+            // The Jacobian of this system is constant: only the step size changes the matrix.
+            let hw = v["landing"]["h"].as_f64().expect("a landing matrix");
+            v["landing"]["h"] = (hw * (1.0 + 1e-10)).into();
+            let moved: Integrator<2> = serde_json::from_value(v.clone()).unwrap();
+            let refused = moved.check_restored(&Driven(u(k)), ig.t(), &ig.state(), true);
+            assert!(refused.is_err(), "a moved landing matrix at k = {k}");
+            v["landing"] = serde_json::Value::Null;
+            let dropped: Integrator<2> = serde_json::from_value(v).unwrap();
+            let refused = dropped.check_restored(&Driven(u(k)), ig.t(), &ig.state(), true);
+            assert!(refused.is_err(), "a dropped landing matrix at k = {k}");
         }
     }
     assert!(err < 10.0 * rtol, "error {err:e}");
     let st = ig.stats();
     assert_eq!(ig.active_method(), Method::Implicit, "{st:?}");
-    // After the switch every step lands on a point: with `f` after the input change, the
-    // difference quotient for `df/dt` and `f` at the new point, five calls a step (Rodas5P
-    // takes ten).
+    // After the switch every step lands on a point: with `f` after the input change and three
+    // stages, four calls a step (five with the difference quotient for `df/dt` where a matrix
+    // is formed; Rodas5P takes ten), and one inverse of the iteration matrix per nine steps at
+    // best.
     let implicit_calls = st.rhs_evals - 6 * (st.steps - st.implicit_steps);
     assert!(st.implicit_steps >= u64::from(n) / 2, "{st:?}");
-    assert!(implicit_calls < 6 * st.implicit_steps, "{st:?}");
+    assert!(implicit_calls < 5 * st.implicit_steps, "{st:?}");
+    assert!(4 * st.lu_decompositions < st.implicit_steps, "{st:?}");
     // Rodas5P alone, the same run: every step has to take its ten calls.
     let s = Settings::with_nominals(Method::Implicit, rtol, &Vector2::repeat(1.0));
     let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
@@ -639,4 +655,48 @@ fn input_changes_at_every_point_land_with_rodas3() {
         ig.stats()
     );
     assert!((ig.state() - exact).amax() < 10.0 * rtol);
+}
+
+/// A plant whose stiffness fades (`x' = A(t) x + [u, 0]`, the fast eigenvalue going from
+/// `-1e5` to `-1`), its input changed at every 1 ms point: `Auto` goes implicit, lands the
+/// points with shared matrices, and goes back to DOPRI5 as the stiffness fades. The state
+/// after every point, through both switches, passes the restore check.
+#[test]
+fn every_point_of_a_run_through_landing_steps_and_switches_passes_the_restore_check() {
+    struct Fading(f64);
+    impl Fading {
+        fn a(t: f64) -> SMatrix<f64, 2, 2> {
+            let l2 = -1e5 * (-8.0 * t).exp() - 1.0;
+            SMatrix::<f64, 2, 2>::new(-1.0, 0.5, 0.0, l2)
+        }
+    }
+    impl OdeSystem<2> for Fading {
+        fn rhs(&self, t: f64, x: &Vector2<f64>) -> Vector2<f64> {
+            Fading::a(t) * x + Vector2::new(self.0, 1.0)
+        }
+        fn jacobian(&self, t: f64, _x: &Vector2<f64>) -> SMatrix<f64, 2, 2> {
+            Fading::a(t)
+        }
+    }
+    let h = 1e-3;
+    let u = |k: u32| (f64::from(k) * h * 7.0).sin();
+    let s = Settings::with_nominals(Method::Auto, 1e-6, &Vector2::repeat(1.0));
+    let mut ig = Integrator::new(s, 0.0, Vector2::new(1.0, 0.0));
+    let mut landed_with_shared = false;
+    for k in 0..2000 {
+        ig.input_changed();
+        ig.integrate_to(&Fading(u(k)), f64::from(k + 1) * h)
+            .unwrap();
+        let json = serde_json::to_string(&ig).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        landed_with_shared |= v["landing"]["reuses"].as_u64().is_some_and(|r| r > 0);
+        let c: Integrator<2> = serde_json::from_str(&json).unwrap();
+        if let Err(e) = c.check_restored(&Fading(u(k)), ig.t(), &ig.state(), true) {
+            panic!("point {k}: {e}; {:?}", ig.stats());
+        }
+    }
+    let st = ig.stats();
+    assert!(landed_with_shared, "{st:?}");
+    assert!(st.method_switches >= 2, "{st:?}");
+    assert_eq!(ig.active_method(), Method::Explicit, "{st:?}");
 }

@@ -17,6 +17,8 @@ impl<const N: usize> Integrator<N> {
             h_prop,
             t_end,
         } = *step;
+        // The landing steps' matrix belongs to the implicit method (after a switch to DOPRI5).
+        self.landing = None;
         let (rtol, atol) = self.local_tol(dopri5::LOCAL_TOL_FRACTION);
         let test = self.settings.method == Method::Auto
             && (self.stiff_hits > 0 || self.stats.steps.is_multiple_of(STIFF_SAMPLE));

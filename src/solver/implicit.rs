@@ -1,5 +1,5 @@
 //! A Rodas5P step with the Jacobian cache and Gustafsson's predictive step size controller, and
-//! the Rodas3 landing step of [`Method::Auto`].
+//! the ROS34PW2 landing step of [`Method::Auto`] with its shared iteration matrix.
 
 use nalgebra::SVector;
 
@@ -7,8 +7,17 @@ use super::*;
 use crate::math;
 use crate::ode::OdeSystem;
 
+/// How a landing step's trial ended.
+enum Landing {
+    Taken,
+    /// Its error estimate missed the tolerance: a fresh matrix may do.
+    Inaccurate,
+    /// A stage crossed a kink, or the matrix is singular: Rodas5P takes the step.
+    Refused,
+}
+
 impl<const N: usize> Integrator<N> {
-    /// One Rodas5P attempt; `Ok(true)` if accepted.
+    /// One Rodas5P attempt, or the landing step that replaces it; `Ok(true)` if accepted.
     pub(super) fn step_implicit<S: OdeSystem<N>>(
         &mut self,
         sys: &S,
@@ -17,14 +26,15 @@ impl<const N: usize> Integrator<N> {
         let Step {
             h, t_new, t_end, ..
         } = *step;
-        self.ensure_jacobian(sys, h)?;
         if self.settings.method == Method::Auto
             && t_new == t_end
             && h <= LANDING_FRACTION * step.h_prop
-            && self.step_landing(sys, step)
+            && self.step_landing(sys, step)?
         {
             return Ok(true);
         }
+        self.landing = None;
+        self.ensure_jacobian(sys, h)?;
         let lu = iteration::factor(&self.jac.jac, h, rodas5p::GAMMA, S::UNIT_ROWS);
         self.stats.lu_decompositions += 1;
         let Some(lu) = lu else {
@@ -68,32 +78,68 @@ impl<const N: usize> Integrator<N> {
         Ok(true)
     }
 
-    /// A Rodas3 step landing on the target (the rule is documented on [`Integrator`]); `false`
-    /// leaves everything but the counters as it was, for Rodas5P to take the step.
-    fn step_landing<S: OdeSystem<N>>(&mut self, sys: &S, step: &Step) -> bool {
-        let Step { h, t_new, .. } = *step;
-        let lu = iteration::factor(&self.jac.jac, h, rodas3::GAMMA, S::UNIT_ROWS);
-        self.stats.lu_decompositions += 1;
-        let Some(lu) = lu else {
-            return false;
-        };
-        let (rtol, atol) = self.local_tol(rodas3::LOCAL_TOL_FRACTION);
-        let tr = rodas3::trial(
-            sys,
-            self.tn,
-            &self.xn,
-            &self.fxn,
-            &self.jac.f_t,
-            &lu,
-            h,
-            rtol,
-            &atol,
-        );
-        self.stats.rhs_evals += 2;
-        // NaN fails the comparison.
-        if !(tr.smooth && tr.err <= 1.0) {
-            return false;
+    /// A ROS34PW2 step landing on the target (the rule is documented on [`Integrator`]), with
+    /// the shared iteration matrix if it fits, else (or if that misses the tolerance) with one
+    /// formed here; `Ok(false)` leaves everything but the counters and the shared matrix as it
+    /// was, for Rodas5P to take the step.
+    fn step_landing<S: OdeSystem<N>>(&mut self, sys: &S, step: &Step) -> Result<bool, SolverError> {
+        let h = step.h;
+        if let Some(w) = self.landing.as_mut().filter(|w| w.fits(h)) {
+            w.reuses += 1;
+            match self.try_landing(sys, step) {
+                Landing::Taken => return Ok(true),
+                Landing::Inaccurate => {}
+                Landing::Refused => {
+                    self.landing = None;
+                    return Ok(false);
+                }
+            }
         }
+        self.ensure_jacobian(sys, h)?;
+        let lu = iteration::factor(&self.jac.jac, h, ros34pw2::GAMMA, S::UNIT_ROWS);
+        self.stats.lu_decompositions += 1;
+        self.landing = lu.map(|lu| LandingMatrix {
+            t: self.tn,
+            x: self.xn,
+            f_t: self.jac.f_t,
+            h,
+            reuses: 0,
+            rho: 0.0,
+            formed: Formed(Some((self.jac.jac, lu))),
+        });
+        if matches!(self.try_landing(sys, step), Landing::Taken) {
+            return Ok(true);
+        }
+        self.landing = None;
+        Ok(false)
+    }
+
+    /// The landing step with the shared matrix as it stands.
+    fn try_landing<S: OdeSystem<N>>(&mut self, sys: &S, step: &Step) -> Landing {
+        let Step { h, t_new, .. } = *step;
+        let (rtol, atol) = self.local_tol(ros34pw2::LOCAL_TOL_FRACTION);
+        let Some(w) = self.landing.as_mut() else {
+            return Landing::Refused;
+        };
+        let (f_t, fresh) = (w.f_t, w.reuses == 0);
+        let Some((jac, lu)) = w.formed(sys) else {
+            return Landing::Refused;
+        };
+        let tr = ros34pw2::trial(sys, self.tn, &self.xn, &self.fxn, &f_t, lu, h, rtol, &atol);
+        self.stats.rhs_evals += 3;
+        if !tr.smooth {
+            return Landing::Refused;
+        }
+        if tr.err > 1.0 || tr.err.is_nan() {
+            return Landing::Inaccurate;
+        }
+        // Steps that share a matrix share its Jacobian, and so its spectral radius.
+        let rho = if fresh {
+            spectral_radius(&mut self.power, jac)
+        } else {
+            w.rho
+        };
+        w.rho = rho;
         let zero = SVector::<f64, N>::zeros();
         self.dense = Some(Dense {
             kind: StepKind::Landing,
@@ -103,20 +149,15 @@ impl<const N: usize> Integrator<N> {
         });
         // `f` at the new point is left to the next call: the input is likely to change there,
         // and then `f` is evaluated anew anyway (a call that continues evaluates the same `f`).
-        self.accept_point(t_new, tr.x1, self.fxn);
+        self.accept_point(t_new, tr.x1, self.fxn, rho);
         self.f_valid = false;
-        true
+        Landing::Taken
     }
 
     /// The new internal point of an accepted implicit step, and the stiffness rule's count
-    /// towards DOPRI5 with the step size now proposed.
+    /// towards DOPRI5 with the step size now proposed (`rho`: the spectral radius estimate).
     #[inline]
-    fn accept_point(&mut self, t_new: f64, x1: SVector<f64, N>, f1: SVector<f64, N>) {
-        let rho = if self.settings.method == Method::Auto {
-            self.spectral_radius()
-        } else {
-            0.0
-        };
+    fn accept_point(&mut self, t_new: f64, x1: SVector<f64, N>, f1: SVector<f64, N>, rho: f64) {
         self.rejected_last = false;
         self.tn = t_new;
         self.xn = x1;
@@ -199,6 +240,11 @@ impl<const N: usize> Integrator<N> {
             c: tr.dense,
         });
         self.h = if h < h_prop { h_new.max(h_prop) } else { h_new };
-        self.accept_point(t_new, tr.x1, f1);
+        let rho = if self.settings.method == Method::Auto {
+            spectral_radius(&mut self.power, &self.jac.jac)
+        } else {
+            0.0
+        };
+        self.accept_point(t_new, tr.x1, f1, rho);
     }
 }

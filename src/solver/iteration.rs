@@ -1,13 +1,13 @@
-//! The iteration matrix of the Rosenbrock methods (Rodas5P, Rodas3): `I/(gamma h) - J`, inverted.
+//! The iteration matrix of the Rosenbrock methods (Rodas5P, ROS34PW2): `I/(gamma h) - J`, inverted.
 
 use nalgebra::{SMatrix, SVector};
 
 /// The inverse of the iteration matrix `I/(gamma h) - J`. A Rodas5P step solves with it eight
-/// times (nine at a kink), a Rodas3 step four times; for a handful of states a product with the explicit inverse
+/// times (nine at a kink), a ROS34PW2 step four times; for a handful of states a product with the explicit inverse
 /// (independent dot products) is cheaper than two triangular solves (a chain of dependent
 /// operations), and as accurate for these well-conditioned matrices (the diagonal dominates as
 /// `h` shrinks).
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub(super) struct Solver<const N: usize> {
     inv: SMatrix<f64, N, N>,
 }

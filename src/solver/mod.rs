@@ -6,9 +6,10 @@
 //!   5(4) with the analytic Jacobian (one inverse of the iteration matrix per step; Jacobian and
 //!   `df/dt` reused after a rejected step) and a 4th-order dense output, checked by its filtered
 //!   mid-step defect.
-//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, Rodas5P while it is, and Rodas3
-//!   (order 3, two right-hand side calls a step) for the short implicit steps that land on a
-//!   call's target after an input change (the rules are documented on [`Integrator`]).
+//! - [`Method::Auto`]: DOPRI5 while the problem is not stiff, Rodas5P while it is, and the
+//!   W-method ROS34PW2 (order 3 with an iteration matrix shared over several steps) for the
+//!   short implicit steps that land on a call's target after an input change (the rules are
+//!   documented on [`Integrator`]).
 //!
 //! `rtol`/`atol` aim at the global error (see [`Settings`]). Everything lives on the stack: no
 //! allocation per step (tests/solver_alloc.rs counts them).
@@ -20,12 +21,12 @@ mod implicit;
 mod iteration;
 mod norms;
 mod restore;
-mod rodas3;
 mod rodas5p;
+mod ros34pw2;
 mod stiffness;
 
 use norms::*;
-use stiffness::power_start;
+use stiffness::{power_start, spectral_radius};
 
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -175,7 +176,7 @@ enum StepKind {
     Explicit,
     /// Rodas5P.
     Implicit,
-    /// Rodas3, on a step that lands on the call's target (see [`Integrator`]). Its dense output
+    /// ROS34PW2, on a step that lands on the call's target (see [`Integrator`]). Its dense output
     /// is the line between the step's ends: such a step ends on the point asked for, and the
     /// next call starts there, so only the ends are ever read.
     Landing,
@@ -210,6 +211,60 @@ impl<const N: usize> Dense<N> {
             // then the line between them.
             StepKind::Implicit | StepKind::Landing => rodas5p::eval(&self.c, s),
         }
+    }
+}
+
+/// The iteration matrix that landing steps share: formed at the internal point `(t, x)` for
+/// the step size `h` from the Jacobian there, with `f_t = df/dt` there. `reuses`: the landing
+/// steps taken with it after the one that formed it. Serialized as the point it was formed
+/// at, so that a restored run forms the same matrix again and continues bit for bit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+struct LandingMatrix<const N: usize> {
+    t: f64,
+    x: SVector<f64, N>,
+    f_t: SVector<f64, N>,
+    h: f64,
+    reuses: u32,
+    /// The spectral radius estimate of the Jacobian, for the stiffness rule.
+    rho: f64,
+    #[serde(skip)]
+    formed: Formed<N>,
+}
+
+/// The Jacobian at a [`LandingMatrix`]'s point and the inverse of its iteration matrix; empty
+/// after a restore until the next landing step forms them again. A cache, equal whatever it
+/// holds, like [`JacCache`].
+#[derive(Clone, Debug, Default)]
+struct Formed<const N: usize>(Option<(SMatrix<f64, N, N>, iteration::Solver<N>)>);
+
+impl<const N: usize> PartialEq for Formed<N> {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+impl<const N: usize> LandingMatrix<N> {
+    /// Whether a landing step of size `h` may take the matrix: it has served fewer than
+    /// [`LANDING_REUSES`] further steps and was formed for `h` (within [`LANDING_H_TOL`]: the
+    /// steps between equidistant points differ in their last bits).
+    #[inline]
+    fn fits(&self, h: f64) -> bool {
+        self.reuses < LANDING_REUSES && (h - self.h).abs() <= LANDING_H_TOL * self.h
+    }
+
+    /// The Jacobian and the inverse, formed again from the point if the cache is empty; `None`
+    /// if the matrix is singular there.
+    #[inline]
+    fn formed<S: crate::ode::OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+    ) -> Option<&(SMatrix<f64, N, N>, iteration::Solver<N>)> {
+        if self.formed.0.is_none() {
+            let jac = sys.jacobian(self.t, &self.x);
+            let lu = iteration::factor(&jac, self.h, ros34pw2::GAMMA, S::UNIT_ROWS)?;
+            self.formed.0 = Some((jac, lu));
+        }
+        self.formed.0.as_ref()
     }
 }
 
@@ -265,8 +320,12 @@ const NONSTIFF_RESET: u32 = 6;
 const EXPLICIT_H_RHO: f64 = 2.0;
 const EXPLICIT_HITS: u32 = 10;
 /// In [`Method::Auto`], an implicit step that lands on the call's target and is at most this
-/// fraction of the proposed step is tried with Rodas3 (see [`Integrator`]).
+/// fraction of the proposed step is tried with ROS34PW2 (see [`Integrator`]).
 const LANDING_FRACTION: f64 = 0.5;
+/// Most landing steps that take an iteration matrix after the one that formed it.
+const LANDING_REUSES: u32 = 8;
+/// Relative difference of step sizes within which landing steps share an iteration matrix.
+const LANDING_H_TOL: f64 = 1e-9;
 
 /// One step attempt: its size, end, the size proposed before cutting it, the call's target.
 #[derive(Clone, Copy)]
@@ -307,11 +366,16 @@ const H_LIMIT: f64 = 1e100;
 /// [`Integrator::invalidate`] is shorter than the step the controller proposes, at times far
 /// shorter (a master whose input changes at every 1 ms communication point, where Rodas5P
 /// proposes 3 to 10 ms). While on Rodas5P in [`Method::Auto`], such a step of at most half the
-/// proposed one is first tried with Rodas3 (order 3, two new right-hand side calls instead of
-/// seven): it is taken if its error estimate meets the tolerance (held to a sixth of Rodas5P's
-/// share of it: the estimate is that of an order-2 solution) and no stage crossed a kink of
-/// `f`; else Rodas5P takes the step as before. A landing step leaves the proposed step size
-/// and the controller memory as they were: both belong to Rodas5P's steps.
+/// proposed one is first tried with ROS34PW2 (order 3, three new right-hand side calls instead
+/// of seven): it is taken if its error estimate meets the tolerance (held to a sixth of
+/// Rodas5P's share of it: the estimate is that of an order-2 solution) and no stage crossed a
+/// kink of `f`; else Rodas5P takes the step as before. A landing step leaves the proposed step
+/// size and the controller memory as they were: both belong to Rodas5P's steps. ROS34PW2 is a
+/// W-method, of order 3 with any iteration matrix, so up to [`LANDING_REUSES`] further landing
+/// steps of the same size share the matrix (and `df/dt`, and the spectral radius estimate) of
+/// the first, formed at its start point, without a Jacobian or an inverse of their own. The matrix is formed anew when a step with it fails its
+/// error test, and dropped by a step crossing a kink, by any other step and by
+/// [`Integrator::invalidate`]; [`Integrator::input_changed`] keeps it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Integrator<const N: usize> {
     settings: Settings<N>,
@@ -339,6 +403,8 @@ pub struct Integrator<const N: usize> {
     nonstiff_hits: u32,
     explicit_hits: u32,
     power: SVector<f64, N>,
+    /// The iteration matrix of the landing steps, if the last step was one.
+    landing: Option<LandingMatrix<N>>,
     #[serde(skip)]
     jac: JacCache<N>,
 }
@@ -369,6 +435,7 @@ impl<const N: usize> Integrator<N> {
             nonstiff_hits: 0,
             explicit_hits: 0,
             power: power_start(),
+            landing: None,
             jac: JacCache::default(),
         }
     }
@@ -407,6 +474,7 @@ impl<const N: usize> Integrator<N> {
     /// controller memory (the step size and the method are kept).
     pub fn invalidate(&mut self) {
         self.restart = true;
+        self.landing = None;
         self.reset_controller();
     }
 

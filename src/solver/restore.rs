@@ -32,10 +32,48 @@ impl<const N: usize> Integrator<N> {
         self.check_point(t, x)?;
         self.check_counters()?;
         self.check_controller()?;
+        self.check_landing_matrix(sys)?;
         match &self.dense {
             None => self.check_without_step(sys, continues),
             Some(d) => self.check_last_step(sys, d, continues),
         }
+    }
+
+    /// The shared matrix of the landing steps: only in [`Method::Auto`], only after a landing
+    /// step (or a restart from one), formed at a finite point for a step size in range,
+    /// regular there, and with the system's `df/dt` there where the system has one. That the
+    /// last step took it is checked with the step.
+    fn check_landing_matrix<S: OdeSystem<N>>(&self, sys: &S) -> Result<(), String> {
+        let Some(w) = &self.landing else {
+            return Ok(());
+        };
+        let after_landing = match &self.dense {
+            None => true,
+            Some(d) => d.kind == StepKind::Landing && w.t <= d.t0,
+        };
+        if self.settings.method != Method::Auto || !after_landing {
+            return inconsistent("a landing matrix without a landing step");
+        }
+        if !(w.t.is_finite()
+            && finite(&w.x)
+            && finite(&w.f_t)
+            && w.h > 0.0
+            && w.h <= H_LIMIT
+            && w.reuses <= LANDING_REUSES
+            && w.rho.is_finite()
+            && w.rho >= 0.0)
+        {
+            return inconsistent("the landing matrix is out of range");
+        }
+        let f_t = sys.time_derivative(w.t, &w.x);
+        let jac = sys.jacobian(w.t, &w.x);
+        if f_t.is_some_and(|f_t| !same(&f_t, &w.f_t))
+            || !finite_m(&jac)
+            || iteration::factor(&jac, w.h, ros34pw2::GAMMA, S::UNIT_ROWS).is_none()
+        {
+            return inconsistent("the landing matrix is not one the system gives");
+        }
+        Ok(())
     }
 
     /// Finite values, standing at the instance's point `(t, x)`.
@@ -71,7 +109,7 @@ impl<const N: usize> Integrator<N> {
         if counters.iter().any(|&c| c > STATS_LIMIT)
             || st.implicit_steps > st.steps
             || st.rhs_evals < 6 * (st.steps - st.implicit_steps)
-            || st.lu_decompositions < st.implicit_steps
+            || st.implicit_steps > (1 + u64::from(LANDING_REUSES)) * st.lu_decompositions
             || st.jacobian_evals > st.lu_decompositions
         {
             return inconsistent("its step counters contradict each other");
@@ -181,8 +219,26 @@ impl<const N: usize> Integrator<N> {
             return inconsistent("the internal time is not the end of the last step");
         }
         if self.restart || !continues {
-            // The next call starts over at (t, x): nothing else is used.
+            // The next call starts over at (t, x): nothing else is used (a landing matrix is
+            // checked above; any such matrix serves, within the tolerance).
             return Ok(());
+        }
+        // A landing step took the matrix: formed at its start point, or at an earlier one
+        // (re-used) for the same step size.
+        if d.kind == StepKind::Landing {
+            let formed_here = |w: &LandingMatrix<N>| {
+                w.t.to_bits() == d.t0.to_bits()
+                    && same(&w.x, &d.c[0])
+                    && w.h.to_bits() == d.h.to_bits()
+            };
+            match &self.landing {
+                Some(w) if (d.h - w.h).abs() <= LANDING_H_TOL * w.h => {
+                    if (w.reuses == 0) != formed_here(w) || (w.reuses > 0 && w.t >= d.t0) {
+                        return inconsistent("the landing matrix is not the last step's");
+                    }
+                }
+                _ => return inconsistent("the landing matrix is not the last step's"),
+            }
         }
         // Where the user's point lies in the last step.
         let x_at_t = if self.t == self.tn {
@@ -231,7 +287,7 @@ impl<const N: usize> Integrator<N> {
                 let tr = dopri5::trial(sys, d.t0, x0, k1, d.h, rtol, &atol, None);
                 (tr.x1, tr.k7, tr.dense)
             }
-            StepKind::Implicit | StepKind::Landing => {
+            StepKind::Implicit => {
                 let jac = sys.jacobian(d.t0, x0);
                 let f_t = match sys.time_derivative(d.t0, x0) {
                     Some(f_t) => f_t,
@@ -240,25 +296,33 @@ impl<const N: usize> Integrator<N> {
                         (sys.rhs(t1, x0) - k1) / (t1 - d.t0)
                     }
                 };
-                let landing = d.kind == StepKind::Landing;
-                let (gamma, fraction) = if landing {
-                    (rodas3::GAMMA, rodas3::LOCAL_TOL_FRACTION)
-                } else {
-                    (rodas5p::GAMMA, rodas5p::LOCAL_TOL_FRACTION)
-                };
-                let Some(lu) = iteration::factor(&jac, d.h, gamma, S::UNIT_ROWS) else {
+                let Some(lu) = iteration::factor(&jac, d.h, rodas5p::GAMMA, S::UNIT_ROWS) else {
                     return false;
                 };
-                let (rtol, atol) = self.local_tol(fraction);
-                let (x1, c) = if landing {
-                    let tr = rodas3::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
-                    let zero = SVector::<f64, N>::zeros();
-                    (tr.x1, [*x0, tr.x1, zero, zero, zero])
-                } else {
-                    let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
-                    (tr.x1, tr.dense)
+                let (rtol, atol) = self.local_tol(rodas5p::LOCAL_TOL_FRACTION);
+                let tr = rodas5p::trial(sys, d.t0, x0, k1, &f_t, &lu, d.h, rtol, &atol);
+                (tr.x1, sys.rhs(self.tn, &tr.x1), tr.dense)
+            }
+            StepKind::Landing => {
+                // With the shared matrix, formed again from its point (checked by the caller).
+                let Some(w) = &self.landing else {
+                    return false;
                 };
-                (x1, sys.rhs(self.tn, &x1), c)
+                let jac = sys.jacobian(w.t, &w.x);
+                let Some(lu) = iteration::factor(&jac, w.h, ros34pw2::GAMMA, S::UNIT_ROWS) else {
+                    return false;
+                };
+                let (rtol, atol) = self.local_tol(ros34pw2::LOCAL_TOL_FRACTION);
+                let tr = ros34pw2::trial(sys, d.t0, x0, k1, &w.f_t, &lu, d.h, rtol, &atol);
+                if !(tr.smooth && tr.err <= 1.0) {
+                    return false;
+                }
+                let zero = SVector::<f64, N>::zeros();
+                (
+                    tr.x1,
+                    sys.rhs(self.tn, &tr.x1),
+                    [*x0, tr.x1, zero, zero, zero],
+                )
             }
         };
         same(&x1, &self.xn)

@@ -1,7 +1,7 @@
 //! The switching of [`Method::Auto`] (the rule is documented on [`Integrator`]): the method
 //! change and the spectral radius estimate used while on Rodas5P.
 
-use nalgebra::SVector;
+use nalgebra::{SMatrix, SVector};
 
 use super::*;
 
@@ -14,25 +14,29 @@ impl<const N: usize> Integrator<N> {
         self.explicit_hits = 0;
         self.reset_controller();
     }
+}
 
-    /// `sqrt(||J^2 v|| / ||v||)` with `v` carried over from the previous step: converges to the
-    /// spectral radius of the Jacobian as the run goes on.
-    pub(super) fn spectral_radius(&mut self) -> f64 {
-        let mut v = self.power;
-        let nv = v.norm();
-        if !(nv > 0.0 && nv.is_finite()) {
-            v = power_start();
-        }
-        let nv = v.norm();
-        let w = self.jac.jac * (self.jac.jac * v);
-        let nw = w.norm();
-        if nw > 0.0 && nw.is_finite() {
-            self.power = w / nw;
-            (nw / nv).sqrt()
-        } else {
-            self.power = power_start();
-            0.0
-        }
+/// `sqrt(||J^2 v|| / ||v||)` with `v = power` carried over from the previous step (and
+/// replaced by `J^2 v` normalized): converges to the spectral radius of the Jacobian as the
+/// run goes on.
+pub(super) fn spectral_radius<const N: usize>(
+    power: &mut SVector<f64, N>,
+    jac: &SMatrix<f64, N, N>,
+) -> f64 {
+    let mut v = *power;
+    let nv = v.norm();
+    if !(nv > 0.0 && nv.is_finite()) {
+        v = power_start();
+    }
+    let nv = v.norm();
+    let w = jac * (jac * v);
+    let nw = w.norm();
+    if nw > 0.0 && nw.is_finite() {
+        *power = w / nw;
+        (nw / nv).sqrt()
+    } else {
+        *power = power_start();
+        0.0
     }
 }
 
