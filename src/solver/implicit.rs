@@ -178,7 +178,7 @@ impl<const N: usize> Integrator<N> {
     }
 
     /// The Jacobian and `df/dt` at the internal point, unless the cache holds them already.
-    #[inline]
+    #[inline(always)]
     pub(super) fn ensure_jacobian<S: OdeSystem<N>>(
         &mut self,
         sys: &S,

@@ -19,6 +19,7 @@ impl<const N: usize> Integrator<N> {
 /// `sqrt(||J^2 v|| / ||v||)` with `v = power` carried over from the previous step (and
 /// replaced by `J^2 v` normalized): converges to the spectral radius of the Jacobian as the
 /// run goes on.
+#[inline]
 pub(super) fn spectral_radius<const N: usize>(
     power: &mut SVector<f64, N>,
     jac: &SMatrix<f64, N, N>,
