@@ -231,9 +231,12 @@ fn write_zip(
     let file =
         fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     let mut zip = zip::ZipWriter::new(file);
+    // Deflate streams written by Zopfli (the zip crate takes levels above 9 for Zopfli, with
+    // `level - 9` iterations): any unzip reads them, and they are about 3.5 % smaller than
+    // level 9's, which keeps each all-platform FMU within its 2.5 MB.
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
-        .compression_level(Some(9));
+        .compression_level(Some(15));
     let figures = docs_assets::figures_html(system == System::Beta) + &platform_notes(fmi, bins);
     let html = match fmi {
         Fmi::V2 => index_html(system, &figures),
