@@ -628,3 +628,43 @@ fn instances_in_parallel_threads_give_the_serial_results() {
         assert_eq!(t.join().unwrap(), serial[k % 2], "thread {k}");
     }
 }
+
+/// `fmi3GetFloat64` answers a read of the whole state vector in state order with one
+/// comparison and a copy: the same bits as one state at a time, and a count of values that does
+/// not match, a NULL array or a call log go the general way.
+#[test]
+fn a_read_of_the_state_vector_is_the_general_reads() {
+    for system in [System::Alpha, System::Beta] {
+        let f = Fmu3::cs(system);
+        f.init();
+        let states = fmi_support::state_vrs(system);
+        for k in 0..80 {
+            assert_eq!(f.step(k as f64 * 1e-3, 1e-3).0, OK);
+            let together: Vec<u64> = f.reals(&states).iter().map(|x| x.to_bits()).collect();
+            let alone: Vec<u64> = states.iter().map(|&vr| f.real(vr).to_bits()).collect();
+            assert_eq!(together, alone, "{system:?} step {k}");
+        }
+        let n = states.len();
+        let mut short = vec![0.0; n - 1];
+        assert_eq!(f.get_f64(&states, &mut short), ERR);
+        assert!(
+            !f.errors().is_empty(),
+            "{system:?}: a short values array is refused"
+        );
+        let st = unsafe { fmi3GetFloat64(f.c, states.as_ptr(), n, ptr::null_mut(), n) };
+        assert_eq!(st, ERR);
+        f.expect_error(&["fmi3GetFloat64", "NULL"]);
+        let cat = CString::new("logCalls").unwrap();
+        assert_eq!(
+            unsafe { fmi3SetDebugLogging(f.c, 1, 1, [cat.as_ptr()].as_ptr()) },
+            OK
+        );
+        f.log.take();
+        f.reals(&states);
+        assert!(f
+            .log
+            .take()
+            .iter()
+            .any(|r| r.category == "logCalls" && r.message == "fmi3GetFloat64"));
+    }
+}

@@ -163,6 +163,63 @@ fn outputs_read_alone_or_together_agree_bit_for_bit() {
     }
 }
 
+/// `fmi2GetReal` answers a read of the whole state vector in state order with one comparison
+/// and a copy: the same bits as the states read one at a time and in reverse order (the loop
+/// over the references), and what that path must not take goes the general way: a NULL array
+/// is refused with its message, a call log records the call, a freed instance is an error.
+#[test]
+fn a_read_of_the_state_vector_is_the_general_reads() {
+    for system in SYSTEMS {
+        let f = Fmu::cs(system);
+        f.init();
+        let states = state_vrs(system);
+        let reversed: Vec<u32> = states.iter().rev().copied().collect();
+        let bits = |x: Vec<f64>| -> Vec<u64> { x.iter().map(|v| v.to_bits()).collect() };
+        for k in 0..120 {
+            assert_eq!(f.step(k as f64 * 1e-3, 1e-3), OK);
+            let together = bits(f.reals(&states));
+            let alone = bits(states.iter().map(|&vr| f.real(vr)).collect());
+            let mut backwards = bits(f.reals(&reversed));
+            backwards.reverse();
+            assert_eq!(together, alone, "{system:?} step {k}");
+            assert_eq!(together, backwards, "{system:?} step {k}");
+        }
+        assert!(f.reals(&states).iter().any(|&x| x != 0.0), "{system:?}");
+        let n = states.len();
+        assert_eq!(
+            fmi2GetReal(f.c, states.as_ptr(), n, std::ptr::null_mut()),
+            ERR
+        );
+        f.expect_error(&["fmi2GetReal", "value is NULL"]);
+        let calls = std::ffi::CString::new("logCalls").unwrap();
+        assert_eq!(
+            fmi2SetDebugLogging(f.c, 1, 1, [calls.as_ptr()].as_ptr()),
+            OK
+        );
+        f.log.take();
+        let logged = f.reals(&states);
+        assert!(f
+            .log
+            .take()
+            .iter()
+            .any(|r| r.category == "logCalls" && r.message == "fmi2GetReal"));
+        assert_eq!(
+            bits(logged),
+            bits(states.iter().map(|&vr| f.real(vr)).collect())
+        );
+    }
+    let f = Fmu::cs(System::Beta);
+    f.init();
+    let c = f.c;
+    drop(f);
+    let states = state_vrs(System::Beta);
+    let mut out = vec![0.0; states.len()];
+    assert_eq!(
+        fmi2GetReal(c, states.as_ptr(), states.len(), out.as_mut_ptr()),
+        ERR
+    );
+}
+
 #[test]
 fn outputs_follow_their_definitions() {
     let f = Fmu::cs(System::Beta);

@@ -891,6 +891,41 @@ pub fn real_targets(system: System) -> &'static [RealTarget; LOOKUP_LEN] {
     }
 }
 
+/// The value references of the states of alpha (`[0]`, the first four) and beta (`[1]`), in
+/// state order, built at compile time: a read of the whole state vector is one comparison.
+static STATE_VRS: [[u32; 6]; 2] = {
+    let mut t = [[u32::MAX; 6]; 2];
+    let mut i = 0;
+    while i < VARIABLES.len() {
+        let v = &VARIABLES[i];
+        let mut k = 0;
+        while k < 2 {
+            let system = if k == 0 { System::Alpha } else { System::Beta };
+            if let (true, Slot::State(s)) = (v.in_system(system), v.slot) {
+                if let Some(j) = s.index(system) {
+                    t[k][j] = v.vr;
+                }
+            }
+            k += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
+/// The value references of the states of `system` in state order (`N` states; `None` when `N`
+/// is not its number of states).
+#[inline]
+pub fn state_vector_vrs<const N: usize>(system: System) -> Option<&'static [u32; N]> {
+    let k = match system {
+        System::Alpha => 0,
+        System::Beta => 1,
+    };
+    let row = STATE_VRS[k].get(..N)?;
+    let vrs: &[u32; N] = row.try_into().ok()?;
+    (N == system.n_states()).then_some(vrs)
+}
+
 /// Index in the state vector of `system` of the state with value reference `vr`, if it is one.
 #[inline]
 pub fn state_index(system: System, vr: u32) -> Option<usize> {
@@ -1033,7 +1068,17 @@ mod tests {
                 System::Beta => 6,
             };
             assert_eq!(states, n, "{system:?}");
+            let all: Vec<u32> = match system {
+                System::Alpha => state_vector_vrs::<4>(system).unwrap().to_vec(),
+                System::Beta => state_vector_vrs::<6>(system).unwrap().to_vec(),
+            };
+            for (i, &vr) in all.iter().enumerate() {
+                assert_eq!(state_index(system, vr), Some(i), "{system:?} state {i}");
+            }
+            assert_eq!(all.len(), n);
         }
+        assert!(state_vector_vrs::<6>(System::Alpha).is_none());
+        assert!(state_vector_vrs::<4>(System::Beta).is_none());
     }
     use crate::model::{Alpha, Beta, StageModel};
 

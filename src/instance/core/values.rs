@@ -47,6 +47,9 @@ where
     /// loop. `false` leaves the call to `get_real` (`out` may be partly written).
     #[inline]
     pub fn get_signals(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        if self.read_state_vector(vrs, out) {
+            return true;
+        }
         let targets = variables::read_targets(self.system());
         let mut reference = None;
         for (o, &vr) in out.iter_mut().zip(vrs) {
@@ -65,6 +68,30 @@ where
             }
             *o = y;
         }
+        true
+    }
+
+    /// A read of every state in state order (what an observer reads after each step): one
+    /// comparison of the references and a copy. `false`: not such a read, or a state is not
+    /// finite (the general path refuses it with the message).
+    #[inline]
+    fn read_state_vector(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        let (Ok(requested), Ok(out), Some(states)) = (
+            <&[u32; N]>::try_from(vrs),
+            <&mut [f64; N]>::try_from(out),
+            variables::state_vector_vrs::<N>(self.system()),
+        ) else {
+            return false;
+        };
+        if requested != states {
+            return false;
+        }
+        // Without early exits, so that the test of all states compiles to a few vector
+        // instructions.
+        if !self.x.iter().fold(true, |ok, x| ok & x.is_finite()) {
+            return false;
+        }
+        *out = self.x.into();
         true
     }
 
