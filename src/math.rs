@@ -1,6 +1,6 @@
 //! The transcendental functions of the simulation (the Stribeck curve's `exp`, the step-size
-//! controllers' `exp`, `log` and `pow`): `exp` our own, `log` and `pow` from the `libm` crate
-//! (Rust's port of musl's), so that they give the same bits on every platform. Each platform's
+//! controllers' `exp`, `log` and `pow`): `exp` our own, `log` from the `libm` crate (Rust's
+//! port of musl's), `pow` from the two, so that they give the same bits on every platform. Each platform's
 //! C library may round them differently in the last bit; in a step-size controller that
 //! changes a step, in a limit cycle the difference grows,
 //! and a run on Windows would no longer reproduce the same run on Linux
@@ -49,9 +49,12 @@ pub fn ln(x: f64) -> f64 {
     libm::log(x)
 }
 
+/// `x^y` for `x >= 0` and `y != 0` (the step-size controllers' factors) as `e^(y ln x)`:
+/// within about `|y ln x| + 2` ulps, and less than half the work of a correctly rounded `pow`.
+/// `0^y` and `inf^y` are `0` or `inf` as for `pow`; a negative `x` gives NaN.
 #[inline]
 pub fn powf(x: f64, y: f64) -> f64 {
-    libm::pow(x, y)
+    exp(y * ln(x))
 }
 
 #[cfg(test)]
@@ -66,8 +69,29 @@ mod tests {
             let close = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
             assert!(close(exp(x), x.exp()), "exp({x})");
             assert!(close(ln(y), y.ln()), "ln({y})");
-            assert!(close(powf(y, -0.2), y.powf(-0.2)), "powf({y})");
+            let p = y.powf(-0.2);
+            let tol = (0.2 * y.ln().abs() + 2.0) * f64::EPSILON * p;
+            assert!((powf(y, -0.2) - p).abs() <= tol, "powf({y})");
         }
+    }
+
+    #[test]
+    fn powf_over_the_controllers_range_and_its_ends() {
+        // Error ratios from 1e-300 to 1e300 with the exponents the controllers use.
+        for i in 0..6001 {
+            let x = 10f64.powf(f64::from(i) * 0.1 - 300.0);
+            for y in [0.2, -0.2, 0.5, -0.5, 1.0 / 3.0, 1.0 / 5.0] {
+                let p = x.powf(y);
+                let tol = ((y * x.ln()).abs() + 2.0) * f64::EPSILON * p;
+                assert!((powf(x, y) - p).abs() <= tol, "powf({x:e}, {y})");
+            }
+        }
+        assert_eq!(powf(0.0, 0.2), 0.0);
+        assert_eq!(powf(0.0, -0.5), f64::INFINITY);
+        assert_eq!(powf(f64::INFINITY, 0.2), f64::INFINITY);
+        assert_eq!(powf(f64::INFINITY, -0.2), 0.0);
+        assert_eq!(powf(1.0, -0.2), 1.0);
+        assert!(powf(-1.0, 0.2).is_nan() && powf(f64::NAN, 0.2).is_nan());
     }
 
     /// Distance in ulps between two finite values of the same sign.
