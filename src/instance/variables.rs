@@ -892,23 +892,21 @@ pub fn real_targets(system: System) -> &'static [RealTarget; LOOKUP_LEN] {
 }
 
 /// The value references of the states of alpha (`[0]`, the first four) and beta (`[1]`), in
-/// state order, built at compile time: a read of the whole state vector is one comparison.
+/// state order, from [`READ_TARGETS`] at compile time: a read of the whole state vector is one
+/// comparison.
 static STATE_VRS: [[u32; 6]; 2] = {
     let mut t = [[u32::MAX; 6]; 2];
-    let mut i = 0;
-    while i < VARIABLES.len() {
-        let v = &VARIABLES[i];
-        let mut k = 0;
-        while k < 2 {
-            let system = if k == 0 { System::Alpha } else { System::Beta };
-            if let (true, Slot::State(s)) = (v.in_system(system), v.slot) {
-                if let Some(j) = s.index(system) {
-                    t[k][j] = v.vr;
-                }
+    let mut k = 0;
+    while k < 2 {
+        let mut vr = 0;
+        while vr < LOOKUP_LEN {
+            let target = READ_TARGETS[k][vr].0;
+            if target < ReadTarget::OUTPUT {
+                t[k][target as usize] = vr as u32;
             }
-            k += 1;
+            vr += 1;
         }
-        i += 1;
+        k += 1;
     }
     t
 };
