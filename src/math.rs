@@ -1,9 +1,9 @@
 //! The transcendental functions of the simulation (the Stribeck curve's `exp`, the step-size
 //! controllers' `exp`, `log` and `pow`): `exp` our own, `log` from the `libm` crate (Rust's
-//! port of musl's), `pow` from the two, so that they give the same bits on every platform. Each platform's
-//! C library may round them differently in the last bit; in a step-size controller that
-//! changes a step, in a limit cycle the difference grows,
-//! and a run on Windows would no longer reproduce the same run on Linux
+//! port of musl's), `pow` from the two, so that they give the same bits on every platform.
+//! Each platform's C library may round them differently in the last bit; in a step-size
+//! controller that changes a step, in a limit cycle the difference grows, and a run on Windows
+//! would no longer reproduce the same run on Linux
 //! (tests/python/test_platforms.py compares them to 1e-9 of each signal's range). The analysis
 //! (`lambda_max`) keeps the standard library's functions: it feeds no simulation.
 
@@ -80,7 +80,7 @@ mod tests {
         // Error ratios from 1e-300 to 1e300 with the exponents the controllers use.
         for i in 0..6001 {
             let x = 10f64.powf(f64::from(i) * 0.1 - 300.0);
-            for y in [0.2, -0.2, 0.5, -0.5, 1.0 / 3.0, 1.0 / 5.0] {
+            for y in [0.2, -0.2, 0.5, -0.5, 1.0 / 3.0, -1.0 / 3.0] {
                 let p = x.powf(y);
                 let tol = ((y * x.ln()).abs() + 2.0) * f64::EPSILON * p;
                 assert!((powf(x, y) - p).abs() <= tol, "powf({x:e}, {y})");
