@@ -83,8 +83,11 @@ pub(super) struct Trial<const N: usize> {
 }
 
 /// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls, seven
-/// when the stages cross a kink.
+/// when the stages cross a kink. Always inlined: in the step, the stages and the controller that
+/// follows share registers. Rodas5P's and ROS34PW2's trials stay out of line: inlined too, they add
+/// about 26 KB to each compressed binary, more than the five-platform FMUs' size budget leaves.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
     sys: &S,
     t: f64,
