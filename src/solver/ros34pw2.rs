@@ -172,8 +172,10 @@ pub(super) struct Trial<const N: usize> {
 
 /// A trial step of size `h` from `(t, x)`, given `f0 = f(t, x)`, `w_t` (`df/dt`, or any
 /// approximation of it) and the inverse of `I/(GAMMA h) - W` for any `W` near the Jacobian.
-/// Three right-hand side calls.
+/// Three right-hand side calls. Always inlined into the landing step, as DOPRI5's trial into its
+/// step.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(super) fn trial<Sys: OdeSystem<N>, const N: usize>(
     sys: &Sys,
     t: f64,
