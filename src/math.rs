@@ -1,6 +1,6 @@
 //! The transcendental functions of the simulation (the Stribeck curve's `exp`, the step-size
-//! controllers' `exp`, `log` and `pow`): `exp` our own, `log` from the `libm` crate (Rust's
-//! port of musl's), `pow` from the two, so that they give the same bits on every platform.
+//! controllers' `exp`, `log` and `pow`): `exp` and `log` our own, `pow` from the two, so that
+//! they give the same bits on every platform.
 //! Each platform's C library may round them differently in the last bit; in a step-size
 //! controller that changes a step, in a limit cycle the difference grows, and a run on Windows
 //! would no longer reproduce the same run on Linux
@@ -8,6 +8,7 @@
 //! (`lambda_max`) keeps the standard library's functions: it feeds no simulation.
 
 mod exp_table;
+mod ln_table;
 
 /// `1.5 * 2^52`: adding it to a value below `2^51` in magnitude rounds that to the nearest
 /// integer `k` (ties to even) and leaves `k` in the low bits of the sum; subtracting it again
@@ -44,9 +45,52 @@ pub fn exp(x: f64) -> f64 {
     scale + scale * (tail + p)
 }
 
+/// `ln(x)` within about half an ulp, without a division (libm's has one, on the step size
+/// controllers' path from one step to the next): `x = 2^k z` with `z` in `[OFF, 2 OFF)`, then
+/// `ln(x) = k ln(2) - ln(inv_c) + ln(1 + r)` with `r = z inv_c - 1`, `|r| < 2^-7`, for a
+/// table's `inv_c` near `1/z` of 9 significant bits: `z` with its 9 low bits cleared times `inv_c`
+/// is exact, and so is the subtraction of 1, so `r` is rounded once. `ln(1 + r) - r` is its
+/// Taylor polynomial to `r^8` (the first term left out is below `2^-56 |r|`); `inv_c = 1` next to
+/// `x = 1`, where `r = x - 1` then. `k ln(2) - ln(inv_c)` is a head with an exact sum and a
+/// tail; adding `r` keeps its rounding error (Fast2Sum), added last with the tails.
+/// IEEE additions and multiplications and integer bit operations only, as in [`exp`].
 #[inline]
 pub fn ln(x: f64) -> f64 {
-    libm::log(x)
+    use ln_table::{INV_BITS, LN2_HI, LN2_LO, N, OFF, TABLE};
+    let (bits, k_sub) = if (f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
+        (x.to_bits(), 0)
+    } else if x > 0.0 && x < f64::INFINITY {
+        // Subnormal: scaled by 2^54 into the normal range.
+        ((x * f64::from_bits(0x4350_0000_0000_0000)).to_bits(), 54)
+    } else if x == 0.0 {
+        return f64::NEG_INFINITY;
+    } else if x == f64::INFINITY {
+        return x;
+    } else {
+        // Negative or NaN.
+        return f64::NAN;
+    };
+    let t = bits.wrapping_sub(OFF);
+    let i = (t >> (52 - N.trailing_zeros())) as usize % N;
+    let k = (t as i64 >> 52) - k_sub;
+    let z = bits.wrapping_sub(t & (0xfff << 52));
+    let (inv_c, head, tail) = TABLE[i];
+    let inv_c = f64::from_bits(inv_c);
+    let z_hi = f64::from_bits(z & !((1 << INV_BITS) - 1));
+    let z_lo = f64::from_bits(z) - z_hi;
+    let r = (z_hi * inv_c - 1.0) + z_lo * inv_c;
+    let kd = k as f64;
+    let (head, tail) = (f64::from_bits(head), f64::from_bits(tail));
+    // Exact (the head is a multiple of ulp(LN2_HI)), and |w| > |r| unless w = 0.
+    let w = kd * LN2_HI + head;
+    let hi = w + r;
+    let hi_err = (w - hi) + r;
+    let r2 = r * r;
+    let p = r2
+        * ((-0.5 + r * (1.0 / 3.0))
+            + r2 * (-0.25 + r * 0.2)
+            + (r2 * r2) * ((-1.0 / 6.0 + r * (1.0 / 7.0)) + r2 * -0.125));
+    hi + (p + (hi_err + (kd * LN2_LO + tail)))
 }
 
 /// `x^y` for `x >= 0` and `y != 0` (the step-size controllers' factors) as `e^(y ln x)`:
@@ -116,6 +160,90 @@ mod tests {
             worst = worst.max(d);
         }
         assert_eq!(worst, 1, "the sample should reach a rounding difference");
+    }
+
+    #[test]
+    fn ln_is_within_an_ulp_of_the_standard_library_and_of_libm() {
+        // Dense next to 1 (the error ratios the controllers see most), then across the whole
+        // normal range, the subnormals, and every subinterval's ends.
+        let near_one = (-200_000..200_000).map(|i| 1.0 + f64::from(i) * 1e-7);
+        let wide = (0..200_000).map(|i| 10f64.powf(f64::from(i) * 3.2e-3 - 310.0));
+        let table = (0..4096u64).flat_map(|j| {
+            let start = ln_table::OFF + ((j % 256) << 45) + ((j / 256) << 52);
+            [start, start - 1, start + 1, start + (1 << 44)]
+        });
+        let edges = [f64::MIN_POSITIVE, f64::MAX, 5e-324, 1.0, 2.0, 0.5]
+            .into_iter()
+            .flat_map(|e: f64| {
+                (-20..=20).map(move |k| f64::from_bits((e.to_bits() as i64 + k) as u64))
+            })
+            .filter(|x| x.is_finite() && *x > 0.0);
+        let mut worst = 0;
+        let mut n = 0;
+        for x in near_one
+            .chain(wide)
+            .chain(table.map(f64::from_bits))
+            .chain(edges)
+        {
+            let (ours, std, musl) = (ln(x), x.ln(), libm::log(x));
+            let d = if ours == 0.0 && std == 0.0 {
+                0
+            } else {
+                ulps(ours, std).max(ulps(ours, musl))
+            };
+            assert!(d <= 1, "ln({x:e}) = {ours:e}: std {std:e}, libm {musl:e}");
+            worst = worst.max(d);
+            n += 1;
+        }
+        assert!(n > 600_000);
+        assert_eq!(worst, 1, "the sample should reach a rounding difference");
+    }
+
+    #[test]
+    fn ln_table_meets_the_reductions_conditions() {
+        use ln_table::{INV_BITS, LN2_HI, LN2_LO, N, OFF, TABLE};
+        let width = 1u64 << (52 - N.trailing_zeros());
+        for (i, &(inv_c, head, tail)) in TABLE.iter().enumerate() {
+            let (inv_c, head, tail) = (
+                f64::from_bits(inv_c),
+                f64::from_bits(head),
+                f64::from_bits(tail),
+            );
+            // Few enough significant bits that z_hi inv_c is exact.
+            assert_eq!(
+                inv_c.to_bits() & ((1 << (52 - INV_BITS + 1)) - 1),
+                0,
+                "inv_c {i}"
+            );
+            // The head on the grid of k LN2_HI, head + tail = -ln(inv_c).
+            let scaled = head * 2f64.powi(42);
+            assert_eq!(scaled, scaled.round(), "head {i}");
+            assert!(
+                (head + tail + inv_c.ln()).abs() <= 1e-16 * head.abs().max(1e-300),
+                "{i}"
+            );
+            // |r| < 2^-7 over the subinterval, and below |head| where k = 0 (Fast2Sum).
+            let start = f64::from_bits(OFF + i as u64 * width);
+            let end = f64::from_bits(OFF + (i as u64 + 1) * width - 1);
+            for z in [start, end] {
+                let r = z * inv_c - 1.0;
+                assert!(r.abs() < 1.0 / 128.0, "subinterval {i}: r = {r:e}");
+                assert!(head == 0.0 || r.abs() < head.abs(), "subinterval {i}");
+            }
+        }
+        assert_eq!(LN2_HI.to_bits() & ((1 << 11) - 1), 0);
+        let ln2 = std::f64::consts::LN_2;
+        assert!(((LN2_HI - ln2) + LN2_LO).abs() <= f64::EPSILON * ln2);
+    }
+
+    #[test]
+    fn ln_special_values() {
+        assert_eq!(ln(1.0), 0.0);
+        assert_eq!(ln(0.0), f64::NEG_INFINITY);
+        assert_eq!(ln(-0.0), f64::NEG_INFINITY);
+        assert_eq!(ln(f64::INFINITY), f64::INFINITY);
+        assert!(ln(f64::NAN).is_nan() && ln(-1.0).is_nan() && ln(f64::NEG_INFINITY).is_nan());
+        assert!(ln(-5e-324).is_nan());
     }
 
     #[test]
