@@ -3,22 +3,14 @@
 106 bits), and the split of ln(2)/128 that math::exp reduces its argument with.
 Computed in 80-digit decimal arithmetic, so the table does not depend on this machine's libm.
 Run: python3 scripts/exp_table.py > src/math/exp_table.rs"""
-import struct
 from decimal import Decimal, getcontext
+
+from float_bits import bits, from_bits
 
 getcontext().prec = 80
 N = 128
 # Significant bits of the head of ln(2)/N: k * head is exact for |k| < 2^(53 - HEAD_BITS).
 HEAD_BITS = 36
-
-
-def bits(x: float) -> int:
-    return struct.unpack("<Q", struct.pack("<d", x))[0]
-
-
-def from_bits(b: int) -> float:
-    return struct.unpack("<d", struct.pack("<Q", b))[0]
-
 
 ln2 = Decimal(2).ln()
 ln2_n = ln2 / N

@@ -5,27 +5,20 @@ and the split of ln(2) that math::ln adds k ln(2) with.
 Computed in 80-digit decimal arithmetic, so the table does not depend on this machine's libm.
 Run: python3 scripts/ln_table.py > src/math/ln_table.rs"""
 import math
-import struct
 from decimal import Decimal, getcontext
+
+from float_bits import bits, from_bits
 
 getcontext().prec = 80
 TABLE_BITS = 7
 N = 1 << TABLE_BITS
-# The reduced argument z lies in [OFF, 2 OFF): 1 is the start of subinterval N_BELOW, so the
-# subintervals on both sides of 1 can take inv_c = 1 (r = z - 1, exact near x = 1).
+# The reduced argument z lies in [OFF, 2 OFF): 1 is the start of a subinterval, so the two
+# subintervals on either side of 1 can take inv_c = 1 (r = z - 1, exact near x = 1).
 OFF = 0x3FE6000000000000
 # Significant bits of inv_c: z with its low INV_BITS bits cleared, times inv_c, is exact.
 INV_BITS = 9
 # Significant bits of the head of ln(2): k * head is exact for |k| < 2^(53 - HEAD_BITS).
 HEAD_BITS = 42
-
-
-def bits(x: float) -> int:
-    return struct.unpack("<Q", struct.pack("<d", x))[0]
-
-
-def from_bits(b: int) -> float:
-    return struct.unpack("<d", struct.pack("<Q", b))[0]
 
 
 def round_bits(x: Decimal, n: int) -> float:
