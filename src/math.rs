@@ -57,7 +57,10 @@ pub fn exp(x: f64) -> f64 {
 #[inline]
 pub fn ln(x: f64) -> f64 {
     use ln_table::{INV_BITS, LN2_HI, LN2_LO, N, OFF, TABLE};
-    let (bits, k_sub) = if (f64::MIN_POSITIVE..f64::INFINITY).contains(&x) {
+    // Two comparisons: `Range::contains` made the shipped library's runs take about
+    // 0.8 % more instructions.
+    #[allow(clippy::manual_range_contains)]
+    let (bits, k_sub) = if x >= f64::MIN_POSITIVE && x < f64::INFINITY {
         (x.to_bits(), 0)
     } else if x > 0.0 && x < f64::INFINITY {
         // Subnormal: scaled by 2^54 into the normal range.
