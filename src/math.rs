@@ -53,8 +53,10 @@ pub fn exp(x: f64) -> f64 {
 /// Taylor polynomial to `r^8` (the first term left out is below `2^-56 |r|`); `inv_c = 1` next to
 /// `x = 1`, where `r = x - 1` then. `k ln(2) - ln(inv_c)` is a head with an exact sum and a
 /// tail; adding `r` keeps its rounding error (Fast2Sum), added last with the tails.
-/// IEEE additions and multiplications and integer bit operations only, as in [`exp`].
-#[inline]
+/// IEEE additions and multiplications and integer bit operations only, as in [`exp`]. Not
+/// inlined: its six callers would each carry a copy, and the five-platform FMUs have little
+/// room left in their size budget.
+#[inline(never)]
 pub fn ln(x: f64) -> f64 {
     use ln_table::{INV_BITS, LN2_HI, LN2_LO, N, OFF, TABLE};
     // Two comparisons: `Range::contains` made the shipped library's runs take about
