@@ -162,7 +162,11 @@ fn a_step_or_read_the_fast_paths_cannot_take_is_refused_as_before() {
             (t, 0.0, "communicationStepSize"),
             (t, -1e-4, "communicationStepSize"),
             (t, f64::INFINITY, "communicationStepSize"),
+            (t, -0.0, "communicationStepSize"),
+            (t, -f64::NAN, "communicationStepSize"),
+            (t, f64::NEG_INFINITY, "communicationStepSize"),
             (t, 1e-300, "below the time resolution"),
+            (t, 5e-324, "below the time resolution"),
         ] {
             assert_eq!(f.step(tc, h), ERR, "tc {tc}, h {h}");
             f.expect_error(&["fmi2DoStep", needle]);

@@ -12,9 +12,10 @@ where
     /// message is formatted only when one fails).
     #[inline(always)]
     fn step_end(&self, tc: f64, h: f64) -> Result<f64, BadStep> {
-        // Comparisons rather than `is_finite` (which compiles to integer tests of the bits);
-        // a NaN fails every one.
-        if !(h > 0.0 && h < f64::INFINITY) {
+        // `h` finite and > 0 is `1 <= bits <= f64::MAX's bits` (zero, negatives, infinity and
+        // NaN lie outside): one comparison, where `h > 0.0 && h < INFINITY` compiles to a
+        // dozen integer tests of the bits.
+        if h.to_bits().wrapping_sub(1) >= f64::MAX.to_bits() {
             return Err(BadStep::Size);
         }
         let tol = TIME_RTOL * self.time.abs().max(h);
