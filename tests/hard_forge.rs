@@ -429,7 +429,7 @@ fn history_field(name: &str) -> bool {
     const HISTORY: [&str; 15] = [
         ".dirty",
         ".integrator.h",
-        ".integrator.err_old",
+        ".integrator.ln_err_old",
         ".integrator.h_old",
         ".integrator.first_step",
         ".integrator.restart",

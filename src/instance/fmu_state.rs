@@ -16,7 +16,7 @@ use super::{AnyCore, FmiState, FmuType};
 use crate::model::{Inputs, ParamId, Stage, StageModel, System};
 
 pub const MAGIC: [u8; 8] = *b"MSTAGE\r\n";
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 1 + 1 + 2 + 8;
 
 /// What an `fmi2FMUstate` handle stands for (the handle itself is checked in [`crate::fmi2`]).

@@ -159,7 +159,7 @@ impl<const N: usize> Integrator<N> {
     }
 
     pub(super) fn reset_controller(&mut self) {
-        self.err_old = 1e-4;
+        self.ln_err_old = LN_ERR_FLOOR;
         self.h_old = 0.0;
         self.first_step = true;
         self.rejected_last = false;

@@ -30,17 +30,18 @@ impl<const N: usize> Integrator<N> {
             return self.reject_non_finite(h, t_end);
         }
         // The controller sits on the critical path from one step to the next: it takes the
-        // logarithm of the squared error (no square root) and multiplies by the growth factor
-        // `1/fac` (no division).
+        // logarithm of the squared error (no square root), remembers the logarithm for the next
+        // step's PI term (no second logarithm) and multiplies by the growth factor `1/fac` (no
+        // division).
         let ln_err = 0.5 * math::ln(err_sq);
         if err_sq <= 1.0 {
-            let growth = (SAFE * math::exp(PI_BETA * math::ln(self.err_old) - PI_EXPO * ln_err))
+            let growth = (SAFE * math::exp(PI_BETA * self.ln_err_old - PI_EXPO * ln_err))
                 .clamp(FAC_MIN, FAC_MAX);
             let mut h_new = h * growth;
             if self.rejected_last {
                 h_new = h_new.min(h);
             }
-            self.err_old = err_sq.sqrt().max(1e-4);
+            self.ln_err_old = ln_err.max(LN_ERR_FLOOR);
             self.rejected_last = false;
             self.dense = Some(Dense {
                 kind: StepKind::Explicit,

@@ -57,13 +57,15 @@ impl<const N: usize> Integrator<N> {
         if !err.is_finite() {
             return self.reject_non_finite(h, t_end);
         }
-        let fac = (math::powf(err, rodas5p::ERR_EXPO) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
+        // One logarithm serves the factor, the kink rule and Gustafsson's prediction.
+        let ln_err = math::ln(err);
+        let fac = (math::exp(rodas5p::ERR_EXPO * ln_err) / SAFE).clamp(R_FAC_MIN, R_FAC_MAX);
         if err > 1.0 {
             self.h = if tr.smooth {
                 h / fac
             } else {
                 // Across a kink the error is of order h^2, not h^5: shrink for that.
-                h * (SAFE * math::powf(err, -KINK_EXPO)).max(1.0 / R_FAC_MAX)
+                h * (SAFE * math::exp(-KINK_EXPO * ln_err)).max(1.0 / R_FAC_MAX)
             };
             self.stats.rejected_steps += 1;
             self.rejected_last = true;
@@ -74,7 +76,7 @@ impl<const N: usize> Integrator<N> {
         if !finite(&f1) {
             return self.reject_non_finite(h, t_end);
         }
-        self.accept_implicit(step, fac, err, tr, f1);
+        self.accept_implicit(step, fac, ln_err, tr, f1);
         Ok(true)
     }
 
@@ -213,7 +215,7 @@ impl<const N: usize> Integrator<N> {
         &mut self,
         step: &Step,
         fac: f64,
-        err: f64,
+        ln_err: f64,
         tr: rodas5p::Trial<N>,
         f1: SVector<f64, N>,
     ) {
@@ -222,8 +224,9 @@ impl<const N: usize> Integrator<N> {
         } = *step;
         let mut fac = fac;
         if !self.first_step {
-            let pred =
-                (self.h_old / h) * math::powf(err * err / self.err_old, rodas5p::ERR_EXPO) / SAFE;
+            let pred = (self.h_old / h)
+                * math::exp(rodas5p::ERR_EXPO * (2.0 * ln_err - self.ln_err_old))
+                / SAFE;
             fac = fac.max(pred.clamp(R_FAC_MIN, R_FAC_MAX));
         }
         let mut h_new = h / fac;
@@ -232,7 +235,7 @@ impl<const N: usize> Integrator<N> {
         }
         self.first_step = false;
         self.h_old = h;
-        self.err_old = err.max(0.01);
+        self.ln_err_old = ln_err.max(R_LN_ERR_FLOOR);
         self.dense = Some(Dense {
             kind: StepKind::Implicit,
             t0: self.tn,

@@ -301,6 +301,9 @@ const PI_EXPO: f64 = 0.2 - PI_BETA * 0.75;
 /// DOPRI5 keeps `FAC_MIN <= h_new / h <= FAC_MAX` (Hairer's FAC1, FAC2).
 const FAC_MIN: f64 = 0.2;
 const FAC_MAX: f64 = 10.0;
+/// `ln(1e-4)`: DOPRI5 remembers an error of at least `1e-4` (Hairer's), and a reset starts from
+/// it.
+const LN_ERR_FLOOR: f64 = -4.0 * std::f64::consts::LN_10;
 /// After a rejected trial whose stages crossed a kink of `f` (where `f` is continuous but its
 /// derivative jumps, LuGre's `|v|`), both methods shrink the step as `err^(-1/2)`: the local
 /// error of such a trial is of order `h^2` whatever the method's order, and the usual
@@ -310,6 +313,8 @@ const KINK_EXPO: f64 = 0.5;
 // Rodas5P: growth at most 6, shrink at most 5 per step, Gustafsson's predictive controller.
 const R_FAC_MIN: f64 = 1.0 / 6.0;
 const R_FAC_MAX: f64 = 5.0;
+/// `ln(0.01)`: Rodas5P remembers an error of at least `0.01` for Gustafsson's prediction.
+const R_LN_ERR_FLOOR: f64 = -2.0 * std::f64::consts::LN_10;
 
 // Stiffness rule of [`Method::Auto`], see [`Integrator`].
 const STIFF_H_LAMBDA: f64 = 2.8;
@@ -393,8 +398,9 @@ pub struct Integrator<const N: usize> {
     active: Active,
     /// Set by `invalidate`: the next call restarts from `(t, x)`.
     restart: bool,
-    // Step size controller memory.
-    err_old: f64,
+    // Step size controller memory: the logarithm of the last accepted step's error (floored),
+    // kept as the logarithm the controllers take of it.
+    ln_err_old: f64,
     h_old: f64,
     first_step: bool,
     rejected_last: bool,
@@ -427,7 +433,7 @@ impl<const N: usize> Integrator<N> {
                 Method::Auto | Method::Explicit => Active::Explicit,
             },
             restart: false,
-            err_old: 1e-4,
+            ln_err_old: LN_ERR_FLOOR,
             h_old: 0.0,
             first_step: true,
             rejected_last: false,

@@ -78,7 +78,7 @@ impl<const N: usize> Integrator<N> {
 
     /// Finite values, standing at the instance's point `(t, x)`.
     fn check_point(&self, t: f64, x: &SVector<f64, N>) -> Result<(), String> {
-        let floats = [self.t, self.tn, self.h, self.err_old, self.h_old];
+        let floats = [self.t, self.tn, self.h, self.ln_err_old, self.h_old];
         if !(floats.iter().all(|v| v.is_finite())
             && finite(&self.x)
             && finite(&self.xn)
@@ -140,7 +140,7 @@ impl<const N: usize> Integrator<N> {
         if !(same(&self.power, &power_start()) || (norm - 1.0).abs() <= 1e-12) {
             return inconsistent("the power iteration vector is not normalized");
         }
-        if !(1e-4..=1.0).contains(&self.err_old)
+        if !(LN_ERR_FLOOR..=0.0).contains(&self.ln_err_old)
             || self.first_step != (self.h_old == 0.0)
             || !(0.0..=H_LIMIT).contains(&self.h_old)
             || self.rejected_last
