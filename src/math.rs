@@ -41,8 +41,9 @@ pub fn exp(x: f64) -> f64 {
     // low bits of `k_bits`, those of `k`, survive the shift), a normal number for |x| < 700.
     let scale = f64::from_bits(head_bits.wrapping_add(k_bits << (52 - N.trailing_zeros())));
     let r2 = r * r;
-    let p = r + r2 * (0.5 + r * (1.0 / 6.0)) + (r2 * r2) * (1.0 / 24.0 + r * (1.0 / 120.0));
-    scale + scale * (tail + p)
+    let q = r2 * (0.5 + r * (1.0 / 6.0)) + (r2 * r2) * (1.0 / 24.0 + r * (1.0 / 120.0));
+    // `tail + r` is ready while `q` is still computed: one addition less after it.
+    scale + scale * ((tail + r) + q)
 }
 
 /// `ln(x)` within about half an ulp, without a division (libm's has one, on the step size
