@@ -26,8 +26,10 @@ import stage_equations as eq
 
 NS = 1e-9
 INTERLEAVED = "Rust API auto (interleaved with b)"
-# The cost of one right-hand side evaluation alone (rust_api), not a run.
+# The cost of one right-hand side evaluation (rust_api), not a run: evaluations independent of
+# each other (their throughput), and each at a state that depends on the one before (latency).
 RHS_ALONE = "Rust API rhs alone"
+RHS_CHAINED = "Rust API rhs chained"
 
 
 MASTERS_TEXT = (
@@ -300,7 +302,8 @@ def main():
       f"t_end, in a helper process (`rust_api --serve`, after {cfg['serve_warm_up_s']:g} s of untimed runs): "
       "that ratio compares runs made at the same moments. "
       "'Rust API rhs alone' (not in the tables): one `Stage::rhs` call timed alone, in sweeps over the states of "
-      "the auto run on the 1 ms grid, the unit of the target on the solver's work per evaluation.")
+      "the auto run on the 1 ms grid, the unit of the target on the solver's work per evaluation; "
+      "'Rust API rhs chained' the same calls, each at a state that depends on the result of the one before.")
     w("- b: the shipped `binaries/linux64/<id>.so` of the built FMU, loaded with dlopen; per run "
       "fmi2Instantiate, SetReal (parameters, rel_tol), SetupExperiment, Enter/ExitInitializationMode, then "
       "per communication point fmi2DoStep + one fmi2GetReal of all states, then Terminate/FreeInstance. "
@@ -362,7 +365,7 @@ def main():
     w("")
     order = {"a": 0, "b": 1, "c": 2, "d": 3, "e": 4, "f": 5, "i": 6}
     for name, sc in scen.items():
-        rows = [r for r in pick(sc=name) if r["runner"] != RHS_ALONE]
+        rows = [r for r in pick(sc=name) if r["runner"] not in (RHS_ALONE, RHS_CHAINED)]
         if not rows:
             continue
         w(f"### {name}: System {sc['system']}, {sc['t_end']:g} s"
@@ -535,15 +538,29 @@ def main():
         if not one or not timed(one[0]):
             continue
         t1 = one[0]["median_s"]
+        chained = pick(group="a", runner=RHS_CHAINED, sc=name)
+        t_chain = chained[0]["median_s"] if chained and timed(chained[0]) else None
         for r in sorted(pick(group="a", runner="Rust API auto", sc=name, h=0.0), key=lambda r: -r["rtol"]):
             if not timed(r) or not r["rhs_evals"]:
                 continue
-            work = (r["median_s"] - r["rhs_evals"] * t1) / r["rhs_evals"]
-            res.append((work <= 3 * t1, f"{name}, rtol {r['rtol']:g}: ({fmt_t(r['median_s'])} - "
-                        f"{fmt_i(r['rhs_evals'])} x {t1/NS:.1f} ns) / {fmt_i(r['rhs_evals'])} = "
-                        f"{work/NS:.1f} ns per evaluation, {work/t1:.2f}x one evaluation"))
+            per_eval = r["median_s"] / r["rhs_evals"]
+            work = per_eval - t1
+            text = (f"{name}, rtol {r['rtol']:g}: ({fmt_t(r['median_s'])} - "
+                    f"{fmt_i(r['rhs_evals'])} x {t1/NS:.1f} ns) / {fmt_i(r['rhs_evals'])} = "
+                    f"{work/NS:.1f} ns per evaluation, {work/t1:.2f}x one evaluation")
+            if t_chain:
+                text += (f"; one evaluation chained {t_chain/NS:.1f} ns, and the run's {per_eval/NS:.1f} ns "
+                         f"per evaluation is {per_eval/t_chain:.2f}x that")
+            res.append((work <= 3 * t1, text))
     verdict("solver work per right-hand side evaluation <= 3x one evaluation (a, auto, t_end only; one "
             "evaluation timed alone at the states of the 1 ms run)", res)
+    if any(pick(group="a", runner=RHS_CHAINED)):
+        w("One evaluation alone is timed with the evaluations independent of each other, so that the "
+          "processor overlaps them: that is their throughput. Chained, each evaluation's state depends "
+          "on the result of the one before (`x_k + 0 f_(k-1)`, the zero hidden from the compiler), as "
+          "each stage of a step depends on the slope before it: that is an evaluation's latency, the "
+          "exponential and the division on its critical path, and an integrator pays it at every stage.")
+        w("")
 
     w("## Summary")
     w("")

@@ -124,12 +124,19 @@ where
     }
 }
 
-/// The runner of the record with the cost of one right-hand side evaluation.
+/// The runners of the records with the cost of one right-hand side evaluation: evaluations
+/// that are independent of each other (the processor overlaps them, so this is their
+/// throughput), and evaluations each at a state that depends on the one before (their latency,
+/// as an integrator's stages pay it).
 const RHS_ALONE: &str = "Rust API rhs alone";
+const RHS_CHAINED: &str = "Rust API rhs chained";
 
 /// The wall time of one `Stage::rhs` call, evaluated at the states of the default run (auto,
 /// `rtol`) on the 1 ms grid, each batch sweeping them all a few times: the cost the solver's
-/// own work per evaluation is set against. One record, `median_s` per evaluation.
+/// own work per evaluation is set against. Two records, `median_s` per evaluation: the calls
+/// independent ([`RHS_ALONE`]), and each call's state `x_k + 0 f_(k-1)` ([`RHS_CHAINED`]), the
+/// zero hidden from the compiler, so that a call starts only when the one before has ended,
+/// as a stage starts only when the slope before it is known.
 fn rhs_cost<const N: usize>(sc: &Scenario, rtol: f64, h_out: f64, records: &mut Vec<Record>)
 where
     Stage<N>: StageModel<N>,
@@ -154,7 +161,8 @@ where
         })
         .collect();
     let sweeps = (100_000 / points.len()).max(1);
-    let batch = || {
+    let calls = (sweeps * points.len()) as f64;
+    let alone = || {
         let mut acc = 0.0;
         for _ in 0..sweeps {
             for (t, x) in &points {
@@ -163,41 +171,55 @@ where
         }
         std::hint::black_box(acc);
     };
-    batch();
-    let calls = (sweeps * points.len()) as f64;
-    let times: Vec<f64> = (0..min_reps().max(5))
-        .map(|_| {
-            let t0 = std::time::Instant::now();
-            batch();
-            t0.elapsed().as_secs_f64() / calls
-        })
-        .collect();
-    eprintln!(
-        "  a {:18} one rhs evaluation: {:.1} ns",
-        sc.name,
-        median(&times) * 1e9
-    );
-    records.push(Record {
-        group: "a".into(),
-        runner: RHS_ALONE.into(),
-        scenario: sc.name.clone(),
-        rtol,
-        h_out: 0.0,
-        median_s: median(&times),
-        times,
-        traj: None,
-        n_out: points.len(),
-        n_states: N,
-        steps: None,
-        rhs_evals: Some(calls as u64),
-        jac_evals: None,
-        note: format!(
-            "one Stage::rhs per call at the {} states of the auto run on the {} ms grid",
-            points.len(),
-            h_out * 1e3
-        ),
-        end_interleaved_s: None,
-    });
+    let chained = || {
+        let zero = std::hint::black_box(0.0);
+        let mut f = SVector::<f64, N>::zeros();
+        for _ in 0..sweeps {
+            for (t, x) in &points {
+                f = stage.rhs(*t, &(x + f * zero));
+            }
+        }
+        std::hint::black_box(f);
+    };
+    for (runner, batch, how) in [
+        (RHS_ALONE, &alone as &dyn Fn(), "independent"),
+        (RHS_CHAINED, &chained, "chained (each at x_k + 0 f_(k-1))"),
+    ] {
+        batch();
+        let times: Vec<f64> = (0..min_reps().max(5))
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                batch();
+                t0.elapsed().as_secs_f64() / calls
+            })
+            .collect();
+        eprintln!(
+            "  a {:18} one rhs evaluation, {how}: {:.1} ns",
+            sc.name,
+            median(&times) * 1e9
+        );
+        records.push(Record {
+            group: "a".into(),
+            runner: runner.into(),
+            scenario: sc.name.clone(),
+            rtol,
+            h_out: 0.0,
+            median_s: median(&times),
+            times,
+            traj: None,
+            n_out: points.len(),
+            n_states: N,
+            steps: None,
+            rhs_evals: Some(calls as u64),
+            jac_evals: None,
+            note: format!(
+                "one Stage::rhs per call, {how}, at the {} states of the auto run on the {} ms grid",
+                points.len(),
+                h_out * 1e3
+            ),
+            end_interleaved_s: None,
+        });
+    }
 }
 
 /// Wall times of `k` default runs of `sc` (after `warm_up_s` of untimed runs).
