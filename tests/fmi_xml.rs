@@ -5,7 +5,9 @@
 mod fmi_support;
 use fmi_support::*;
 
-use motion_stage::instance::model_description::model_description_xml;
+use motion_stage::instance::model_description::{
+    generated_guid, generated_instantiation_token, instantiation_token, model_description_xml,
+};
 use motion_stage::model::{Alpha, Beta, StageModel};
 
 #[test]
@@ -22,6 +24,21 @@ fn guids_are_well_formed_distinct_and_in_the_xml() {
         assert_braced_uuid(g);
         assert!(model_description_xml(s).contains(&format!("guid=\"{g}\"")));
         assert_eq!(&guid(s), g, "deterministic");
+    }
+}
+
+/// The GUIDs and tokens the library accepts, read from `modelDescription/` at compile time, are
+/// the ones the variable table gives now.
+#[test]
+fn accepted_guids_and_tokens_are_the_generated_ones() {
+    for s in SYSTEMS {
+        let stale = "modelDescription/ is out of date: run `cargo run --release -p fmu-build`";
+        assert_eq!(guid(s), generated_guid(s), "{stale}");
+        assert_eq!(
+            instantiation_token(s),
+            generated_instantiation_token(s),
+            "{stale}"
+        );
     }
 }
 

@@ -320,8 +320,32 @@ fn check_fmu(
             ));
         }
         b.check(&format!("{}: {name}", path.display()), fmi.functions())?;
+        accepts_model_description(&format!("{}: {name}", path.display()), fmi, xml, &data)?;
     }
     Ok(())
+}
+
+/// The library takes the GUID (FMI 3.0: the instantiation token) it accepts from
+/// `modelDescription/` at compile time: the binary must carry the one of `xml`, or every
+/// importer's instantiation would fail.
+fn accepts_model_description(what: &str, fmi: Fmi, xml: &str, binary: &[u8]) -> Result<(), String> {
+    let attr = match fmi {
+        Fmi::V2 => "guid",
+        Fmi::V3 => "instantiationToken",
+    };
+    let key = format!(" {attr}=\"");
+    let id = xml
+        .find(&key)
+        .and_then(|i| xml[i + key.len()..].split('"').next())
+        .ok_or_else(|| format!("{what}: the model description has no {attr}"))?;
+    if binary.windows(id.len()).any(|w| w == id.as_bytes()) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} does not accept the model description's {attr} {id}: it was built from \
+             another modelDescription/; build again"
+        ))
+    }
 }
 
 struct Args {
@@ -487,6 +511,19 @@ mod tests {
         assert!(check_fmu(&junk, Fmi::V2, System::Beta, &xml, &libs)
             .unwrap_err()
             .contains("not a zip"));
+    }
+
+    #[test]
+    fn a_binary_without_the_descriptions_guid_is_rejected() {
+        let xml = model_description_xml(System::Beta);
+        let guid = motion_stage::instance::model_description::guid(System::Beta);
+        let with = [b"lib ".as_slice(), guid.as_bytes(), b" lib"].concat();
+        assert!(accepts_model_description("lib", Fmi::V2, &xml, &with).is_ok());
+        let other = motion_stage::instance::model_description::guid(System::Alpha);
+        let e = accepts_model_description("lib", Fmi::V2, &xml, other.as_bytes()).unwrap_err();
+        assert!(e.contains(guid) && e.contains("guid"), "{e}");
+        let e = accepts_model_description("lib", Fmi::V3, &xml, &with).unwrap_err();
+        assert!(e.contains("no instantiationToken"), "{e}");
     }
 
     #[test]

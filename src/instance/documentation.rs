@@ -1,7 +1,7 @@
 //! `documentation/index.html` of each FMU and the README's variable table, written from the
 //! same variable table as the XML.
 
-use super::model_description::{guid, model_identifier, start_values};
+use super::model_description::{generated_guid, model_identifier, start_values};
 use super::variables::{self, Kind, LogCategory, Slot, Variable};
 use crate::model::Bound;
 use crate::model::System;
@@ -281,7 +281,7 @@ print(res["q_t"][-1], res["e"][-1])
 </body>
 </html>
 "#,
-        guid = guid(system),
+        guid = generated_guid(system),
         about = about(system),
         notes = NOTES_HTML,
     )

@@ -1,7 +1,10 @@
 //! `modelDescription.xml` generated from the variable table (quick-xml + serde), and the GUID:
 //! a SHA-256 of the XML written with an empty `guid`, so it changes exactly when the interface
-//! does. fmu-build and fmi2Instantiate both call [`guid`], so they always agree. The schema is
-//! [`schema`], its filling from the variable table `render`.
+//! does. fmu-build writes the generated XML to `modelDescription/` before it builds the
+//! library, and the library takes the GUID it accepts ([`guid`]) from that file at compile
+//! time, so that neither the renderer nor SHA-256 is linked into the FMU's binary; fmu-build
+//! checks that every binary it packs carries its XML's GUID. The schema is [`schema`], its
+//! filling from the variable table `render`.
 
 use nalgebra::SVector;
 use sha2::{Digest, Sha256};
@@ -49,30 +52,48 @@ pub const GENERATION_DATE: &str = "2026-12-15T00:00:00Z";
 
 /// The model description of `system` as XML text.
 pub fn model_description_xml(system: System) -> String {
-    render(system, guid(system))
+    render(system, generated_guid(system))
 }
 
-/// The GUID of `system`: `{8-4-4-4-12}` hex digits of SHA-256(XML with `guid=""`).
+/// The FMI 3.0 model description of `system` as XML text.
+pub fn model_description_xml3(system: System) -> String {
+    render3(system, generated_instantiation_token(system))
+}
+
+/// The GUID that fmi2Instantiate accepts for `system`: the one of `modelDescription/`, equal to
+/// [`generated_guid`] whenever that folder is up to date (`tests/fmi3_xml.rs` asserts both).
 pub fn guid(system: System) -> &'static str {
-    // The interface is fixed at compile time, so each GUID is computed once per process: hashing
-    // the whole description on every fmi2Instantiate would dominate its cost.
+    match system {
+        System::Alpha => checked_in::GUID_ALPHA.text(),
+        System::Beta => checked_in::GUID_BETA.text(),
+    }
+}
+
+/// The `instantiationToken` that the FMI 3.0 instantiation functions accept for `system`: the
+/// one of `modelDescription/fmi3/`, as [`guid`].
+pub fn instantiation_token(system: System) -> &'static str {
+    match system {
+        System::Alpha => checked_in::TOKEN_ALPHA.text(),
+        System::Beta => checked_in::TOKEN_BETA.text(),
+    }
+}
+
+/// The GUID of `system` from the variable table: `{8-4-4-4-12}` hex digits of SHA-256(XML
+/// with `guid=""`).
+pub fn generated_guid(system: System) -> &'static str {
+    // Computed once per process: fmu-build and the tests render each description many times.
     static ALPHA: OnceLock<String> = OnceLock::new();
     static BETA: OnceLock<String> = OnceLock::new();
     let cell = match system {
         System::Alpha => &ALPHA,
         System::Beta => &BETA,
     };
-    cell.get_or_init(|| compute_guid(system))
+    cell.get_or_init(|| uuid_of(&render(system, "")))
 }
 
-/// The FMI 3.0 model description of `system` as XML text.
-pub fn model_description_xml3(system: System) -> String {
-    render3(system, instantiation_token(system))
-}
-
-/// The FMI 3.0 `instantiationToken` of `system`, derived like the FMI 2.0 GUID: `{8-4-4-4-12}`
-/// hex digits of SHA-256(FMI 3.0 XML with `instantiationToken=""`).
-pub fn instantiation_token(system: System) -> &'static str {
+/// The FMI 3.0 `instantiationToken` of `system` from the variable table, derived like the FMI
+/// 2.0 GUID: `{8-4-4-4-12}` hex digits of SHA-256(FMI 3.0 XML with `instantiationToken=""`).
+pub fn generated_instantiation_token(system: System) -> &'static str {
     static ALPHA: OnceLock<String> = OnceLock::new();
     static BETA: OnceLock<String> = OnceLock::new();
     let cell = match system {
@@ -82,8 +103,75 @@ pub fn instantiation_token(system: System) -> &'static str {
     cell.get_or_init(|| uuid_of(&render3(system, "")))
 }
 
-fn compute_guid(system: System) -> String {
-    uuid_of(&render(system, ""))
+/// The GUIDs and tokens of the checked-in model descriptions, read at compile time. Each is
+/// copied into an array of its own, so that the binary carries the 38 characters and not the
+/// whole file.
+mod checked_in {
+    /// A braced UUID, `{8-4-4-4-12}` hexadecimal digits.
+    pub struct Uuid([u8; 38]);
+
+    impl Uuid {
+        pub const fn text(&'static self) -> &'static str {
+            match core::str::from_utf8(&self.0) {
+                Ok(s) => s,
+                Err(_) => panic!("a checked UUID is ASCII"),
+            }
+        }
+    }
+
+    pub static GUID_ALPHA: Uuid = attribute(
+        include_str!("../../../modelDescription/MotionStageAlpha.xml"),
+        b"guid",
+    );
+    pub static GUID_BETA: Uuid = attribute(
+        include_str!("../../../modelDescription/MotionStageBeta.xml"),
+        b"guid",
+    );
+    pub static TOKEN_ALPHA: Uuid = attribute(
+        include_str!("../../../modelDescription/fmi3/MotionStageAlpha.xml"),
+        b"instantiationToken",
+    );
+    pub static TOKEN_BETA: Uuid = attribute(
+        include_str!("../../../modelDescription/fmi3/MotionStageBeta.xml"),
+        b"instantiationToken",
+    );
+
+    /// The value of the first attribute ` name="..."` of `xml`, which must be a braced UUID;
+    /// anything else stops the build.
+    const fn attribute(xml: &str, name: &[u8]) -> Uuid {
+        let x = xml.as_bytes();
+        let mut i = 1;
+        while i + name.len() + 2 + 38 < x.len() {
+            let mut j = 0;
+            while j < name.len() && x[i + j] == name[j] {
+                j += 1;
+            }
+            let at = i + name.len();
+            if j == name.len() && x[i - 1] == b' ' && x[at] == b'=' && x[at + 1] == b'"' {
+                let mut out = [0u8; 38];
+                let mut k = 0;
+                while k < 38 {
+                    let c = x[at + 2 + k];
+                    let ok = match k {
+                        0 => c == b'{',
+                        37 => c == b'}',
+                        9 | 14 | 19 | 24 => c == b'-',
+                        _ => c.is_ascii_hexdigit(),
+                    };
+                    assert!(ok, "the checked-in attribute is not a braced UUID");
+                    out[k] = c;
+                    k += 1;
+                }
+                assert!(
+                    x[at + 40] == b'"',
+                    "the checked-in attribute is not a braced UUID"
+                );
+                return Uuid(out);
+            }
+            i += 1;
+        }
+        panic!("the checked-in model description has no such attribute")
+    }
 }
 
 /// `{8-4-4-4-12}` hex digits of the SHA-256 of `text`.
