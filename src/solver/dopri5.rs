@@ -85,7 +85,7 @@ pub(super) struct Trial<const N: usize> {
 /// A trial step of size `h` from `(t, x)` with `k1 = f(t, x)`. Six right-hand side calls, seven
 /// when the stages cross a kink. Always inlined: in the step, the stages and the controller that
 /// follows share registers. Rodas5P's trial stays out of line: inlined too, it slowed the
-/// plant-only masters and took more of the five-platform FMUs' size budget than it leaves.
+/// plant-only masters.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn trial<S: OdeSystem<N>, const N: usize>(
