@@ -64,8 +64,8 @@ pub fn model_description_xml3(system: System) -> String {
 /// [`generated_guid`] whenever that folder is up to date (`tests/fmi3_xml.rs` asserts both).
 pub fn guid(system: System) -> &'static str {
     match system {
-        System::Alpha => checked_in::GUID_ALPHA.text(),
-        System::Beta => checked_in::GUID_BETA.text(),
+        System::Alpha => checked_in::GUID_ALPHA,
+        System::Beta => checked_in::GUID_BETA,
     }
 }
 
@@ -73,8 +73,8 @@ pub fn guid(system: System) -> &'static str {
 /// one of `modelDescription/fmi3/`, as [`guid`].
 pub fn instantiation_token(system: System) -> &'static str {
     match system {
-        System::Alpha => checked_in::TOKEN_ALPHA.text(),
-        System::Beta => checked_in::TOKEN_BETA.text(),
+        System::Alpha => checked_in::TOKEN_ALPHA,
+        System::Beta => checked_in::TOKEN_BETA,
     }
 }
 
@@ -107,38 +107,38 @@ pub fn generated_instantiation_token(system: System) -> &'static str {
 /// copied into an array of its own, so that the binary carries the 38 characters and not the
 /// whole file.
 mod checked_in {
-    /// A braced UUID, `{8-4-4-4-12}` hexadecimal digits.
-    pub struct Uuid([u8; 38]);
-
-    impl Uuid {
-        pub const fn text(&'static self) -> &'static str {
-            match core::str::from_utf8(&self.0) {
-                Ok(s) => s,
-                Err(_) => panic!("a checked UUID is ASCII"),
-            }
-        }
-    }
-
-    pub static GUID_ALPHA: Uuid = attribute(
+    static GUID_ALPHA_BYTES: [u8; 38] = attribute(
         include_str!("../../../modelDescription/MotionStageAlpha.xml"),
         b"guid",
     );
-    pub static GUID_BETA: Uuid = attribute(
+    static GUID_BETA_BYTES: [u8; 38] = attribute(
         include_str!("../../../modelDescription/MotionStageBeta.xml"),
         b"guid",
     );
-    pub static TOKEN_ALPHA: Uuid = attribute(
+    static TOKEN_ALPHA_BYTES: [u8; 38] = attribute(
         include_str!("../../../modelDescription/fmi3/MotionStageAlpha.xml"),
         b"instantiationToken",
     );
-    pub static TOKEN_BETA: Uuid = attribute(
+    static TOKEN_BETA_BYTES: [u8; 38] = attribute(
         include_str!("../../../modelDescription/fmi3/MotionStageBeta.xml"),
         b"instantiationToken",
     );
+    pub static GUID_ALPHA: &str = text(&GUID_ALPHA_BYTES);
+    pub static GUID_BETA: &str = text(&GUID_BETA_BYTES);
+    pub static TOKEN_ALPHA: &str = text(&TOKEN_ALPHA_BYTES);
+    pub static TOKEN_BETA: &str = text(&TOKEN_BETA_BYTES);
+
+    /// The UUID as text, at compile time ([`attribute`] admits ASCII only).
+    const fn text(uuid: &'static [u8; 38]) -> &'static str {
+        match core::str::from_utf8(uuid) {
+            Ok(s) => s,
+            Err(_) => panic!("a checked UUID is ASCII"),
+        }
+    }
 
     /// The value of the first attribute ` name="..."` of `xml`, which must be a braced UUID;
     /// anything else stops the build.
-    const fn attribute(xml: &str, name: &[u8]) -> Uuid {
+    const fn attribute(xml: &str, name: &[u8]) -> [u8; 38] {
         let x = xml.as_bytes();
         let mut i = 1;
         while i + name.len() + 2 + 38 < x.len() {
@@ -166,7 +166,7 @@ mod checked_in {
                     x[at + 40] == b'"',
                     "the checked-in attribute is not a braced UUID"
                 );
-                return Uuid(out);
+                return out;
             }
             i += 1;
         }
