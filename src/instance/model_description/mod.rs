@@ -107,26 +107,30 @@ pub fn generated_instantiation_token(system: System) -> &'static str {
 /// copied into an array of its own, so that the binary carries the 38 characters and not the
 /// whole file.
 mod checked_in {
-    static GUID_ALPHA_BYTES: [u8; 38] = attribute(
-        include_str!("../../../modelDescription/MotionStageAlpha.xml"),
-        b"guid",
+    /// `pub static $name: &str`, the attribute `$attr` of `modelDescription/$file`.
+    macro_rules! uuid_of_file {
+        ($name:ident, $file:literal, $attr:literal) => {
+            pub static $name: &str = {
+                static BYTES: [u8; 38] = attribute(
+                    include_str!(concat!("../../../modelDescription/", $file)),
+                    $attr,
+                );
+                text(&BYTES)
+            };
+        };
+    }
+    uuid_of_file!(GUID_ALPHA, "MotionStageAlpha.xml", b"guid");
+    uuid_of_file!(GUID_BETA, "MotionStageBeta.xml", b"guid");
+    uuid_of_file!(
+        TOKEN_ALPHA,
+        "fmi3/MotionStageAlpha.xml",
+        b"instantiationToken"
     );
-    static GUID_BETA_BYTES: [u8; 38] = attribute(
-        include_str!("../../../modelDescription/MotionStageBeta.xml"),
-        b"guid",
+    uuid_of_file!(
+        TOKEN_BETA,
+        "fmi3/MotionStageBeta.xml",
+        b"instantiationToken"
     );
-    static TOKEN_ALPHA_BYTES: [u8; 38] = attribute(
-        include_str!("../../../modelDescription/fmi3/MotionStageAlpha.xml"),
-        b"instantiationToken",
-    );
-    static TOKEN_BETA_BYTES: [u8; 38] = attribute(
-        include_str!("../../../modelDescription/fmi3/MotionStageBeta.xml"),
-        b"instantiationToken",
-    );
-    pub static GUID_ALPHA: &str = text(&GUID_ALPHA_BYTES);
-    pub static GUID_BETA: &str = text(&GUID_BETA_BYTES);
-    pub static TOKEN_ALPHA: &str = text(&TOKEN_ALPHA_BYTES);
-    pub static TOKEN_BETA: &str = text(&TOKEN_BETA_BYTES);
 
     /// The UUID as text, at compile time ([`attribute`] admits ASCII only).
     const fn text(uuid: &'static [u8; 38]) -> &'static str {
