@@ -55,8 +55,7 @@ pub fn exp(x: f64) -> f64 {
 /// `x = 1`, where `r = x - 1` then. `k ln(2) - ln(inv_c)` is a head with an exact sum and a
 /// tail; adding `r` keeps its rounding error (Fast2Sum), added last with the tails.
 /// IEEE additions and multiplications and integer bit operations only, as in [`exp`]. Not
-/// inlined: its six callers would each carry a copy, and the five-platform FMUs have little
-/// room left in their size budget.
+/// inlined: its six callers would each carry a copy, for no fewer instructions in any run.
 #[inline(never)]
 pub fn ln(x: f64) -> f64 {
     use ln_table::{INV_BITS, LN2_HI, LN2_LO, N, OFF, TABLE};
