@@ -23,7 +23,8 @@ use std::process::ExitCode;
 
 use motion_stage::instance::documentation::index_html;
 use motion_stage::instance::model_description::{
-    model_description_xml, model_description_xml3, model_identifier,
+    generated_guid, generated_instantiation_token, model_description_xml, model_description_xml3,
+    model_identifier,
 };
 use motion_stage::model::System;
 
@@ -320,24 +321,24 @@ fn check_fmu(
             ));
         }
         b.check(&format!("{}: {name}", path.display()), fmi.functions())?;
-        accepts_model_description(&format!("{}: {name}", path.display()), fmi, xml, &data)?;
+        accepts_model_description(&format!("{}: {name}", path.display()), fmi, system, &data)?;
     }
     Ok(())
 }
 
 /// The library takes the GUID (FMI 3.0: the instantiation token) it accepts from
-/// `modelDescription/` at compile time: the binary must carry the one of `xml`, or every
-/// importer's instantiation would fail.
-fn accepts_model_description(what: &str, fmi: Fmi, xml: &str, binary: &[u8]) -> Result<(), String> {
-    let attr = match fmi {
-        Fmi::V2 => "guid",
-        Fmi::V3 => "instantiationToken",
+/// `modelDescription/` at compile time: the binary must carry the one of the model description
+/// it is packed with, or every importer's instantiation would fail.
+fn accepts_model_description(
+    what: &str,
+    fmi: Fmi,
+    system: System,
+    binary: &[u8],
+) -> Result<(), String> {
+    let (attr, id) = match fmi {
+        Fmi::V2 => ("guid", generated_guid(system)),
+        Fmi::V3 => ("instantiationToken", generated_instantiation_token(system)),
     };
-    let key = format!(" {attr}=\"");
-    let id = xml
-        .find(&key)
-        .and_then(|i| xml[i + key.len()..].split('"').next())
-        .ok_or_else(|| format!("{what}: the model description has no {attr}"))?;
     if binary.windows(id.len()).any(|w| w == id.as_bytes()) {
         Ok(())
     } else {
@@ -515,15 +516,16 @@ mod tests {
 
     #[test]
     fn a_binary_without_the_descriptions_guid_is_rejected() {
-        let xml = model_description_xml(System::Beta);
-        let guid = motion_stage::instance::model_description::guid(System::Beta);
+        let guid = generated_guid(System::Beta);
         let with = [b"lib ".as_slice(), guid.as_bytes(), b" lib"].concat();
-        assert!(accepts_model_description("lib", Fmi::V2, &xml, &with).is_ok());
-        let other = motion_stage::instance::model_description::guid(System::Alpha);
-        let e = accepts_model_description("lib", Fmi::V2, &xml, other.as_bytes()).unwrap_err();
+        assert!(accepts_model_description("lib", Fmi::V2, System::Beta, &with).is_ok());
+        let other = generated_guid(System::Alpha);
+        let e =
+            accepts_model_description("lib", Fmi::V2, System::Beta, other.as_bytes()).unwrap_err();
         assert!(e.contains(guid) && e.contains("guid"), "{e}");
-        let e = accepts_model_description("lib", Fmi::V3, &xml, &with).unwrap_err();
-        assert!(e.contains("no instantiationToken"), "{e}");
+        // The FMI 3.0 binary must carry the token, not the FMI 2.0 GUID.
+        let e = accepts_model_description("lib", Fmi::V3, System::Beta, &with).unwrap_err();
+        assert!(e.contains("instantiationToken"), "{e}");
     }
 
     #[test]

@@ -61,7 +61,7 @@ pub fn model_description_xml3(system: System) -> String {
 }
 
 /// The GUID that fmi2Instantiate accepts for `system`: the one of `modelDescription/`, equal to
-/// [`generated_guid`] whenever that folder is up to date (`tests/fmi3_xml.rs` asserts both).
+/// [`generated_guid`] whenever that folder is up to date (`tests/fmi_xml.rs` asserts both).
 pub fn guid(system: System) -> &'static str {
     match system {
         System::Alpha => checked_in::GUID_ALPHA,
@@ -81,26 +81,29 @@ pub fn instantiation_token(system: System) -> &'static str {
 /// The GUID of `system` from the variable table: `{8-4-4-4-12}` hex digits of SHA-256(XML
 /// with `guid=""`).
 pub fn generated_guid(system: System) -> &'static str {
-    // Computed once per process: fmu-build and the tests render each description many times.
-    static ALPHA: OnceLock<String> = OnceLock::new();
-    static BETA: OnceLock<String> = OnceLock::new();
-    let cell = match system {
-        System::Alpha => &ALPHA,
-        System::Beta => &BETA,
-    };
-    cell.get_or_init(|| uuid_of(&render(system, "")))
+    static CELLS: [OnceLock<String>; 2] = [OnceLock::new(), OnceLock::new()];
+    once_per_system(&CELLS, system, || uuid_of(&render(system, "")))
 }
 
 /// The FMI 3.0 `instantiationToken` of `system` from the variable table, derived like the FMI
 /// 2.0 GUID: `{8-4-4-4-12}` hex digits of SHA-256(FMI 3.0 XML with `instantiationToken=""`).
 pub fn generated_instantiation_token(system: System) -> &'static str {
-    static ALPHA: OnceLock<String> = OnceLock::new();
-    static BETA: OnceLock<String> = OnceLock::new();
+    static CELLS: [OnceLock<String>; 2] = [OnceLock::new(), OnceLock::new()];
+    once_per_system(&CELLS, system, || uuid_of(&render3(system, "")))
+}
+
+/// `make()` computed once per process and system: fmu-build and the tests render each
+/// description many times.
+fn once_per_system(
+    cells: &'static [OnceLock<String>; 2],
+    system: System,
+    make: impl FnOnce() -> String,
+) -> &'static str {
     let cell = match system {
-        System::Alpha => &ALPHA,
-        System::Beta => &BETA,
+        System::Alpha => &cells[0],
+        System::Beta => &cells[1],
     };
-    cell.get_or_init(|| uuid_of(&render3(system, "")))
+    cell.get_or_init(make)
 }
 
 /// The GUIDs and tokens of the checked-in model descriptions, read at compile time. Each is
