@@ -65,9 +65,10 @@ fn rust_api_run(steps: usize, h: f64, read: bool) -> f64 {
     let settings = Settings::with_nominals(Method::Auto, 1e-6, &stage.state_nominals());
     let mut integ = Integrator::new(settings, 0.0, SVector::<f64, 6>::zeros());
     let mut acc = 0.0;
+    let sys = stage.prepared();
     // The same targets as doStep: currentCommunicationPoint k h plus h.
     for k in 0..steps {
-        integ.integrate_to(&stage, k as f64 * h + h).unwrap();
+        integ.integrate_to(&sys, k as f64 * h + h).unwrap();
         if read {
             acc += integ.state()[0];
         }

@@ -4,6 +4,7 @@
 
 use motion_stage::model::params::Params;
 use motion_stage::model::stage::{Alpha, Beta, Stage, StageModel};
+use motion_stage::ode::OdeSystem;
 use motion_stage::solver::{Integrator, Method, Settings, Stats};
 use nalgebra::SVector;
 
@@ -335,4 +336,78 @@ fn stiff_run_restored_from_json_continues_bit_for_bit() {
     }
     assert_eq!(a.stats(), b.stats());
     assert!(a.stats().method_switches >= 1);
+}
+
+/// The run of `run` with any system of the stage's size (the stage itself or its prepared form).
+fn run_system<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    nominals: &SVector<f64, N>,
+    method: Method,
+) -> (Vec<SVector<f64, N>>, Stats) {
+    let s = Settings::with_nominals(method, 1e-6, nominals);
+    let mut ig = Integrator::new(s, 0.0, SVector::zeros());
+    let mut out = vec![ig.state()];
+    for i in 1..=SAMPLES / 4 {
+        ig.integrate_to(sys, T_END * i as f64 / (SAMPLES / 4) as f64)
+            .unwrap();
+        out.push(ig.state());
+    }
+    (out, ig.stats())
+}
+
+/// `Stage::prepared` (the reciprocals of the right-hand side worked out once, what the FMU
+/// integrates) is the stage bit for bit: the right-hand side at states on both sides of the
+/// kink, with a subnormal `v_s` too (no finite reciprocal), and whole runs of every method.
+fn check_prepared<const N: usize>()
+where
+    Stage<N>: StageModel<N>,
+{
+    let tiny_v_s = Params {
+        v_s: 1e-310,
+        ..Params::default()
+    };
+    for p in [Params::default(), limit_cycle(), stiff(), tiny_v_s] {
+        let sys = stage::<N>(p);
+        let prepared = sys.prepared();
+        for k in 0..200 {
+            let s = (k as f64 - 100.0) * 1e-3;
+            let x =
+                SVector::<f64, N>::from_fn(|i, _| s * (1.0 + i as f64) * 0.37f64.powi(i as i32));
+            let t = k as f64 * 1e-2;
+            let (a, b) = (sys.rhs(t, &x), prepared.rhs(t, &x));
+            assert!(
+                a.iter()
+                    .zip(b.iter())
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "rhs at t = {t}, x = {x:?}: {a:?} from the stage, {b:?} prepared"
+            );
+        }
+    }
+    for p in [Params::default(), limit_cycle(), stiff()] {
+        let sys = stage::<N>(p);
+        let nominals = sys.state_nominals();
+        for method in Method::ALL {
+            let (xa, sa) = run_system(&sys, &nominals, method);
+            let (xb, sb) = run_system(&sys.prepared(), &nominals, method);
+            assert_eq!(sa, sb, "{method:?}: statistics");
+            for (i, (a, b)) in xa.iter().zip(&xb).enumerate() {
+                assert!(
+                    a.iter()
+                        .zip(b.iter())
+                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    "{method:?}, sample {i}: {a:?} from the stage, {b:?} prepared"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn prepared_alpha_is_the_stage_bit_for_bit() {
+    check_prepared::<4>();
+}
+
+#[test]
+fn prepared_beta_is_the_stage_bit_for_bit() {
+    check_prepared::<6>();
 }

@@ -209,6 +209,7 @@ where
     Stage<N>: StageModel<N>,
 {
     let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
+    let sys = stage.prepared();
     out.clear();
     out.extend_from_slice(integ.state().as_slice());
     for k in 1..=n {
@@ -217,7 +218,7 @@ where
         } else {
             k as f64 * (t_end / n as f64)
         };
-        integ.integrate_to(stage, t).map_err(|e| e.to_string())?;
+        integ.integrate_to(&sys, t).map_err(|e| e.to_string())?;
         out.extend_from_slice(integ.state().as_slice());
     }
     Ok(integ.stats())

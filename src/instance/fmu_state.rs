@@ -313,11 +313,12 @@ where
         }
         if cs && c.state == FmiState::StepComplete {
             c.integrator
-                .check_restored(&c.stage, c.time, &c.x, !c.dirty)?;
+                .check_restored(&c.stage.prepared(), c.time, &c.x, !c.dirty)?;
         } else {
             // Not used again (ME, Terminated): only its own consistency.
             let (t, x) = (c.integrator.t(), c.integrator.state());
-            c.integrator.check_restored(&c.stage, t, &x, false)?;
+            c.integrator
+                .check_restored(&c.stage.prepared(), t, &x, false)?;
         }
     }
     Ok(())

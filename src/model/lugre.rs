@@ -17,6 +17,8 @@ pub struct LuGre {
     pub sigma_0: f64,
     pub sigma_1: f64,
     pub sigma_2: f64,
+    /// `1/v_s`, worked out with the parameters rather than in every evaluation.
+    inv_v_s: f64,
 }
 
 /// Friction force and bristle rate at one `(v, z)`, with the partial derivatives that the
@@ -46,19 +48,19 @@ impl From<&Params> for LuGre {
             sigma_0: p.sigma_0,
             sigma_1: p.sigma_1,
             sigma_2: p.sigma_2,
+            inv_v_s: 1.0 / p.v_s,
         }
     }
 }
 
 impl LuGre {
-    /// `v / v_s` as `v (1/v_s)`: the reciprocal does not depend on the state, so its division
-    /// runs beside the computation of `v` instead of after it (on the right-hand side's critical
-    /// path, before the exponential). A subnormal `v_s` has no finite reciprocal and divides.
+    /// `v / v_s` as `v (1/v_s)`: a multiplication on the right-hand side's critical path (before
+    /// the exponential) instead of a division. A subnormal `v_s` has no finite reciprocal and
+    /// divides.
     #[inline]
     fn ratio(&self, v: f64) -> f64 {
-        let inv = 1.0 / self.v_s;
-        if inv.is_finite() {
-            v * inv
+        if self.inv_v_s.is_finite() {
+            v * self.inv_v_s
         } else {
             v / self.v_s
         }

@@ -151,11 +151,72 @@ pub struct Stage<const N: usize> {
 pub type Alpha = Stage<4>;
 pub type Beta = Stage<6>;
 
+/// What the right-hand side computes from the parameters alone: the friction model with its
+/// `1/v_s` and the reciprocal masses. [`Stage::prepared`] works them out once for the many
+/// evaluations of a call to the integrator; `rhs` works them out at each, with the same bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhsConstants {
+    lugre: LuGre,
+    /// The mass the actuator drives: `1/m_alpha` (alpha), `1/m_t` (beta).
+    inv_m_t: f64,
+    /// `1/m_b` (beta; 0 for alpha, which has one body).
+    inv_m_b: f64,
+}
+
+/// A stage with its [`RhsConstants`] worked out: what to hand the integrator. The same system
+/// bit for bit, with three divisions fewer in each right-hand side (two for alpha).
+#[derive(Clone, Copy, Debug)]
+pub struct Prepared<'a, const N: usize> {
+    stage: &'a Stage<N>,
+    k: RhsConstants,
+}
+
+impl<const N: usize> OdeSystem<N> for Prepared<'_, N>
+where
+    Stage<N>: StageModel<N>,
+{
+    const UNIT_ROWS: &'static [(usize, usize)] = <Stage<N> as OdeSystem<N>>::UNIT_ROWS;
+
+    #[inline]
+    fn rhs(&self, t: f64, x: &SVector<f64, N>) -> SVector<f64, N> {
+        self.stage.rhs_with(&self.k, t, x)
+    }
+
+    #[inline]
+    fn jacobian(&self, t: f64, x: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+        self.stage.jacobian(t, x)
+    }
+
+    #[inline]
+    fn time_derivative(&self, t: f64, x: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        self.stage.time_derivative(t, x)
+    }
+
+    #[inline]
+    fn piece(&self, t: f64, x: &SVector<f64, N>) -> u32 {
+        self.stage.piece(t, x)
+    }
+}
+
 /// Partial derivatives of the controller force `u` with respect to `q_t`, `v_t`, `e_int`.
 struct ControlSlopes {
     d_qt: f64,
     d_vt: f64,
     d_eint: f64,
+}
+
+impl<const N: usize> Stage<N>
+where
+    Self: StageModel<N>,
+{
+    /// The stage with its [`RhsConstants`] worked out, for [`crate::solver::Integrator`]'s
+    /// `integrate_to`: valid while the stage is not changed (it borrows it).
+    pub fn prepared(&self) -> Prepared<'_, N> {
+        Prepared {
+            stage: self,
+            k: self.rhs_constants(),
+        }
+    }
 }
 
 impl<const N: usize> Stage<N> {
@@ -296,15 +357,7 @@ impl OdeSystem<4> for Alpha {
 
     #[inline]
     fn rhs(&self, t: f64, x: &SVector<f64, 4>) -> SVector<f64, 4> {
-        let (q_t, v_t, z, e_int) = (x[0], x[1], x[2], x[3]);
-        let re = self.reference(t);
-        let f_ext = self.input.at(t).f_ext;
-        // The reciprocal mass and `u + F_ext` do not depend on the friction: only a subtraction
-        // and a multiplication follow the friction force on the critical path.
-        let inv_m = 1.0 / self.params.m_alpha();
-        let fr = self.lugre().eval(v_t, z);
-        let u = self.control_force(q_t, v_t, e_int, &re);
-        SVector::<f64, 4>::new(v_t, ((u + f_ext) - fr.force) * inv_m, fr.z_dot, q_t - re.r)
+        self.rhs_with(&self.rhs_constants(), t, x)
     }
 
     fn jacobian(&self, _t: f64, x: &SVector<f64, 4>) -> SMatrix<f64, 4, 4> {
@@ -364,24 +417,7 @@ impl OdeSystem<6> for Beta {
 
     #[inline]
     fn rhs(&self, t: f64, x: &SVector<f64, 6>) -> SVector<f64, 6> {
-        let (q_t, q_b, v_t, v_b, z, e_int) = (x[0], x[1], x[2], x[3], x[4], x[5]);
-        let p = &self.params;
-        // Reciprocal masses do not depend on the state, so these divisions run off the
-        // critical path.
-        let (inv_mt, inv_mb) = (1.0 / p.m_t, 1.0 / p.m_b);
-        let re = self.reference(t);
-        let f_ext = self.input.at(t).f_ext;
-        let fr = self.lugre().eval(v_b, z);
-        let f_fi = p.k_fi * (q_b - q_t) + p.c_fi * (v_b - v_t);
-        let u = self.control_force(q_t, v_t, e_int, &re);
-        SVector::<f64, 6>::from([
-            v_t,
-            v_b,
-            (f_fi + u + f_ext) * inv_mt,
-            (-f_fi - fr.force) * inv_mb,
-            fr.z_dot,
-            q_t - re.r,
-        ])
+        self.rhs_with(&self.rhs_constants(), t, x)
     }
 
     fn jacobian(&self, _t: f64, x: &SVector<f64, 6>) -> SMatrix<f64, 6, 6> {
@@ -433,6 +469,13 @@ pub trait StageModel<const N: usize>: OdeSystem<N> {
     const V_INDEX: usize;
     const Z_INDEX: usize = index_in(&Self::STATES, StateVar::Z);
 
+    /// What the right-hand side needs of the parameters alone.
+    fn rhs_constants(&self) -> RhsConstants;
+
+    /// The right-hand side `f(t, x)` with `k` from [`Self::rhs_constants`]: the one place of the
+    /// state equations (docs/MODEL.md Eq. (8)).
+    fn rhs_with(&self, k: &RhsConstants, t: f64, x: &SVector<f64, N>) -> SVector<f64, N>;
+
     /// Output `o` at state `x`, with `re` the reference at the same time: a get computes only
     /// the outputs it is asked for.
     fn output(&self, o: OutputVar, re: &Reference, x: &SVector<f64, N>) -> f64;
@@ -478,6 +521,32 @@ impl StageModel<4> for Alpha {
     /// One body: the table's velocity slides.
     const V_INDEX: usize = index_in(&ALPHA_STATES, StateVar::Vt);
 
+    #[inline]
+    fn rhs_constants(&self) -> RhsConstants {
+        RhsConstants {
+            lugre: self.lugre(),
+            inv_m_t: 1.0 / self.params.m_alpha(),
+            inv_m_b: 0.0,
+        }
+    }
+
+    #[inline]
+    fn rhs_with(&self, k: &RhsConstants, t: f64, x: &SVector<f64, 4>) -> SVector<f64, 4> {
+        let (q_t, v_t, z, e_int) = (x[0], x[1], x[2], x[3]);
+        let re = self.reference(t);
+        let f_ext = self.input.at(t).f_ext;
+        // `u + F_ext` does not depend on the friction: only a subtraction and a multiplication
+        // follow the friction force on the critical path.
+        let fr = k.lugre.eval(v_t, z);
+        let u = self.control_force(q_t, v_t, e_int, &re);
+        SVector::<f64, 4>::new(
+            v_t,
+            ((u + f_ext) - fr.force) * k.inv_m_t,
+            fr.z_dot,
+            q_t - re.r,
+        )
+    }
+
     fn outputs(&self, t: f64, x: &SVector<f64, 4>) -> Outputs {
         all_outputs(self, &self.reference(t), x)
     }
@@ -517,6 +586,34 @@ impl StageModel<6> for Beta {
     const STATES: [StateVar; 6] = BETA_STATES;
     /// The bearing carries the friction.
     const V_INDEX: usize = index_in(&BETA_STATES, StateVar::Vb);
+
+    #[inline]
+    fn rhs_constants(&self) -> RhsConstants {
+        RhsConstants {
+            lugre: self.lugre(),
+            inv_m_t: 1.0 / self.params.m_t,
+            inv_m_b: 1.0 / self.params.m_b,
+        }
+    }
+
+    #[inline]
+    fn rhs_with(&self, k: &RhsConstants, t: f64, x: &SVector<f64, 6>) -> SVector<f64, 6> {
+        let (q_t, q_b, v_t, v_b, z, e_int) = (x[0], x[1], x[2], x[3], x[4], x[5]);
+        let p = &self.params;
+        let re = self.reference(t);
+        let f_ext = self.input.at(t).f_ext;
+        let fr = k.lugre.eval(v_b, z);
+        let f_fi = p.k_fi * (q_b - q_t) + p.c_fi * (v_b - v_t);
+        let u = self.control_force(q_t, v_t, e_int, &re);
+        SVector::<f64, 6>::from([
+            v_t,
+            v_b,
+            (f_fi + u + f_ext) * k.inv_m_t,
+            (-f_fi - fr.force) * k.inv_m_b,
+            fr.z_dot,
+            q_t - re.r,
+        ])
+    }
 
     fn outputs(&self, t: f64, x: &SVector<f64, 6>) -> Outputs {
         all_outputs(self, &self.reference(t), x)

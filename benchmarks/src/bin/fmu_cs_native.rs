@@ -8,7 +8,8 @@
 //! (a) on the same grid (the Rust API, `auto`), recorded as "Rust API auto (interleaved with b)":
 //! the target "b within 1.2 a" compares the two, which a drifting machine speed slows alike.
 //!
-//! `--profile SCENARIO H` runs one such loop a few times without timing (for callgrind).
+//! `--profile SCENARIO H [K]` runs one such loop K times (default 3) without timing (for
+//! callgrind); `--profile-a SCENARIO H [K]` the loop of (a) it alternates with.
 //! `--serve` reads lines `SCENARIO RTOL H K` from stdin and answers each with the wall times of
 //! `K` such loops (one line of seconds), for the CVODE runner to alternate with its own runs.
 //!
@@ -480,6 +481,26 @@ where
     )
 }
 
+/// `--profile-a`: the loop of (a) that [`paired`] alternates with the FMU's, run `reps` times
+/// without timing, so that callgrind can set its instructions beside those of `--profile`.
+fn profile_a<const N: usize>(sc: &Scenario, h: f64, reps: usize)
+where
+    Stage<N>: StageModel<N>,
+{
+    let stage: Stage<N> = sc.stage();
+    let settings = Settings::with_nominals(Method::Auto, 1e-6, &stage.state_nominals());
+    let mut buf = Vec::new();
+    for _ in 0..reps {
+        run_grid(&stage, settings, sc.t_end, sc.n_intervals(h), &mut buf)
+            .expect("the Rust API run succeeds");
+    }
+    eprintln!(
+        "profiled (a) {} at h = {h}: {} points",
+        sc.name,
+        buf.len() / N
+    );
+}
+
 fn fmu_dir(id: &str) -> PathBuf {
     std::env::var_os("BENCH_FMU_DIR")
         .map(PathBuf::from)
@@ -551,7 +572,7 @@ fn main() {
         return;
     }
 
-    if args.get(1).map(String::as_str) == Some("--profile") {
+    if let Some(mode @ ("--profile" | "--profile-a")) = args.get(1).map(String::as_str) {
         let name = args.get(2).expect("--profile SCENARIO H");
         let h: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(1e-3);
         let reps: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(3);
@@ -560,6 +581,13 @@ fn main() {
             .iter()
             .find(|s| &s.name == name)
             .expect("scenario");
+        if mode == "--profile-a" {
+            match sc.system.as_str() {
+                "alpha" => profile_a::<4>(sc, h, reps),
+                _ => profile_a::<6>(sc, h, reps),
+            }
+            return;
+        }
         let fmu = get(&sc.system);
         let vrs: Vec<u32> = states(&sc.system).iter().map(|n| fmu.vr(n)).collect();
         let mut buf = Vec::new();

@@ -19,11 +19,12 @@ where
     let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
     let n = sc.n_intervals(h);
     let mut out: Vec<f64> = integ.state().as_slice().to_vec();
+    let sys = stage.prepared();
     let t0 = Instant::now();
     for k in 1..=n {
         let t = if k == n { sc.t_end } else { k as f64 * h };
         integ
-            .integrate_to(&stage, t)
+            .integrate_to(&sys, t)
             .unwrap_or_else(|e| panic!("reference {} failed: {e}", sc.name));
         out.extend_from_slice(integ.state().as_slice());
     }

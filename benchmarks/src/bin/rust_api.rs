@@ -1,4 +1,5 @@
-//! (a) Our integrator through the Rust API: `Integrator::integrate_to` on `Stage<N>`.
+//! (a) Our integrator through the Rust API: `Integrator::integrate_to` on `Stage::prepared`, as
+//! the FMU integrates.
 //!
 //! Per scenario, tolerance and method: one call to `t_end` (no output), and calls at every
 //! output point of the 1 ms and 0.1 ms grids, copying the state out each time.
@@ -24,7 +25,7 @@ where
 {
     let mut integ = Integrator::new(settings, 0.0, nalgebra::SVector::zeros());
     integ
-        .integrate_to(stage, t_end)
+        .integrate_to(&stage.prepared(), t_end)
         .map_err(|e| e.to_string())?;
     let mut x = [0.0; N];
     x.copy_from_slice(integ.state().as_slice());

@@ -91,7 +91,7 @@ where
     /// The integration of a communication step to `t_end`, after its checks.
     #[inline(never)]
     pub fn integrate_step(&mut self, t_end: f64) -> Result<(), Rejected> {
-        if let Err(e) = self.integrator.integrate_to(&self.stage, t_end) {
+        if let Err(e) = self.integrator.integrate_to(&self.stage.prepared(), t_end) {
             self.state = FmiState::Error;
             return Err(format!(
                 "integration from t = {} to {t_end} failed: {e}; outputs stay at the last \
