@@ -355,6 +355,12 @@ fn run_system<const N: usize, S: OdeSystem<N>>(
     (out, ig.stats())
 }
 
+fn same_bits<const N: usize>(a: &SVector<f64, N>, b: &SVector<f64, N>) -> bool {
+    a.iter()
+        .zip(b.iter())
+        .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
 /// `Stage::prepared` (the reciprocals of the right-hand side worked out once, what the FMU
 /// integrates) is the stage bit for bit: the right-hand side at states on both sides of the
 /// kink, with a subnormal `v_s` too (no finite reciprocal), and whole runs of every method.
@@ -376,9 +382,7 @@ where
             let t = k as f64 * 1e-2;
             let (a, b) = (sys.rhs(t, &x), prepared.rhs(t, &x));
             assert!(
-                a.iter()
-                    .zip(b.iter())
-                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                same_bits(&a, &b),
                 "rhs at t = {t}, x = {x:?}: {a:?} from the stage, {b:?} prepared"
             );
         }
@@ -392,9 +396,7 @@ where
             assert_eq!(sa, sb, "{method:?}: statistics");
             for (i, (a, b)) in xa.iter().zip(&xb).enumerate() {
                 assert!(
-                    a.iter()
-                        .zip(b.iter())
-                        .all(|(a, b)| a.to_bits() == b.to_bits()),
+                    same_bits(a, b),
                     "{method:?}, sample {i}: {a:?} from the stage, {b:?} prepared"
                 );
             }
