@@ -8,15 +8,16 @@
 use super::params::Params;
 use crate::math;
 
-/// The six friction parameters, copied out of [`Params`] so the hot path reads a small struct.
+/// The six friction parameters, copied out of [`Params`] so the hot path reads a small struct,
+/// with `1/v_s`. Built only from [`Params`], so the reciprocal always matches `v_s`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LuGre {
-    pub f_s: f64,
-    pub f_c: f64,
-    pub v_s: f64,
-    pub sigma_0: f64,
-    pub sigma_1: f64,
-    pub sigma_2: f64,
+    f_s: f64,
+    f_c: f64,
+    v_s: f64,
+    sigma_0: f64,
+    sigma_1: f64,
+    sigma_2: f64,
     /// `1/v_s`, worked out with the parameters rather than in every evaluation.
     inv_v_s: f64,
 }
