@@ -136,6 +136,63 @@ def ok(b):
     return "**holds**" if b else "**does not hold**"
 
 
+CHAINED_PER_TRIAL = 6
+
+
+def floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, b_and_a, paired_difference):
+    """The least time the chain of right-hand sides leaves a run of a, set beside what three
+    targets allow: >= 300x SciPy, solver work per evaluation <= 3x one evaluation, >= 10x CVODE
+    on the 1 ms grid."""
+    cvode = {name: t for name, h, rtol, _, _, t in cvode_rows if rtol == rt and h == h_ref}
+    fmi = {name: paired_difference(b, a) / (b["n_out"] - 1) for name, h, b, a in b_and_a() if h == h_ref}
+    rows = []
+    for name in scen:
+        a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
+        g = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h_ref)
+        one = pick(group="a", runner=RHS_ALONE, sc=name)
+        chained = pick(group="a", runner=RHS_CHAINED, sc=name)
+        if not (a and one and chained and all(timed(r[0]) for r in (a, one, chained))):
+            continue
+        a, t1, tc = a[0], one[0]["median_s"], chained[0]["median_s"]
+        rejected = re.search(r"rejected (\d+)", a["note"] or "")
+        if not (a["steps"] and a["rhs_evals"] and rejected):
+            continue
+        trials = a["steps"] + int(rejected.group(1))
+        floor = CHAINED_PER_TRIAL * trials * tc
+        work = floor / a["rhs_evals"] - t1
+        scipy = scipy_best.get(name)
+        comm = b_floor = None
+        if g and timed(g[0]) and name in fmi:
+            n = g[0]["n_out"] - 1
+            t_end_s = g[0].get("end_interleaved_s") or a["median_s"]
+            comm = (g[0]["median_s"] - t_end_s) / n + fmi[name]
+            b_floor = floor + n * comm
+        rows.append((name, trials, tc, floor, a["median_s"], work / t1, scipy, comm, b_floor, cvode.get(name)))
+    if not rows:
+        return
+    w("### Floors: the chain of right-hand sides under three targets")
+    w("")
+    w(f"A trial step of DOPRI5 or Rodas5P evaluates at least {CHAINED_PER_TRIAL} right-hand sides, each at "
+      "a state built from the result of the one before, and the next trial's states are built from its "
+      "last slope and its step size. So a run of a, auto, to t_end takes at least "
+      f"{CHAINED_PER_TRIAL} x (steps + rejected steps) chained evaluations, before any solve, error "
+      "estimate or controller. The target on the solver's work per evaluation, set against that floor, "
+      "is then missed before the solver does any work of its own where the column says more than 3x. A "
+      "floor above SciPy / 300 puts the 300x target out of reach at this number of steps. On the 1 ms "
+      "grid, b needs the floor plus its communication points, each the measured cost of a point served "
+      "from dense output (a on the grid minus a to t_end) and of the FMI calls (b - a); a floor above "
+      "CVODE / 10 puts the 10x target out of reach at this cost of a point.")
+    w("")
+    w("| scenario | trials | one evaluation chained | floor of a | a | work per evaluation at the floor | "
+      "SciPy / 300 | one point's communication | floor of b, 1 ms | CVODE / 10, 1 ms |")
+    w("|---|---|---|---|---|---|---|---|---|---|")
+    for name, trials, tc, floor, t_a, work, scipy, comm, b_floor, cv in rows:
+        w(f"| {name} | {fmt_i(trials)} | {tc/NS:.1f} ns | {fmt_t(floor)} | {fmt_t(t_a)} | {work:.2f}x | "
+          f"{fmt_t(scipy / 300) if scipy else '-'} | {f'{comm/NS:.0f} ns' if comm else '-'} | "
+          f"{fmt_t(b_floor) if b_floor else '-'} | {fmt_t(cv / 10) if cv else '-'} |")
+    w("")
+
+
 def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
     """Ours (b on a grid, a to t_end only) against native CVODE (i) at equal or smaller error."""
     if not pick(group="i"):
@@ -175,7 +232,7 @@ def cvode_table(w, scen, cfg, pick, timed, fastest_at_error):
                 jac = c["runner"].split(", ")[-1]
                 same = (c.get("ours_interleaved") or {}).get(repr(rtol))
                 ratio = c["median_s"] / (same or o["median_s"])
-                rows.append((name, h, rtol, ratio, eq_err))
+                rows.append((name, h, rtol, ratio, eq_err, c["median_s"]))
                 w(f"| {name} | {fmt_out(h)} | {o['group']} | {rtol:g} | {fmt_t(o['median_s'])} | {fmt_t(same)} | "
                   f"{fmt_e(o['error'])} | {jac}{'' if eq_err else ' (less accurate)'} | {c['rtol']:g} | "
                   f"{fmt_t(c['median_s'])} | {fmt_e(c['error'])} | {ratio:.3g} |")
@@ -410,12 +467,13 @@ def main():
 
     res = [(ratio >= 10, f"{name}, {fmt_out(h)}: CVODE / ours {ratio:.3g}"
             f"{'' if eq_err else ' (CVODE less accurate)'} (target >= 10x)")
-           for name, h, rtol, ratio, eq_err in cvode_rows if rtol == rt and h in (h_ref, 0.0)]
+           for name, h, rtol, ratio, eq_err, _ in cvode_rows if rtol == rt and h in (h_ref, 0.0)]
     if res:
         verdict("ours >= 10x native CVODE at equal or smaller error, 1 ms grid and t_end only (ratios of "
                 "runs timed right after each other)", res)
 
     res = []
+    scipy_best = {}
     for name in scen:
         a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
         if not a or not timed(a[0]):
@@ -433,6 +491,7 @@ def main():
             res.append((False, f"{name}: no SciPy run"))
             continue
         s = min(pool, key=lambda c: c["ratio"])
+        scipy_best[name] = s["median_s"]
         ratio = s["ratio"]
         when = "timed after each run of the SciPy one" if s.get("a_interleaved_s") else "its own runs"
         res.append((ratio >= 100, f"{name}: a {fmt_t(s['a_same_time'])} (error {fmt_e(a['error'])}; {when}) vs {s['runner']} rtol {s['rtol']:g} {fmt_t(s['median_s'])} (error "
@@ -561,6 +620,8 @@ def main():
           "each stage of a step depends on the slope before it: that is an evaluation's latency, the "
           "exponential and the division on its critical path, and an integrator pays it at every stage.")
         w("")
+
+    floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, b_and_a, paired_difference)
 
     w("## Summary")
     w("")
