@@ -139,16 +139,14 @@ def ok(b):
 CHAINED_PER_TRIAL = 6
 
 
-def floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, b_and_a, paired_difference):
+def floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, dense_per_point, fmi_per_point):
     """The least time the chain of right-hand sides leaves a run of a, set beside what three
     targets allow: >= 300x SciPy, solver work per evaluation <= 3x one evaluation, >= 10x CVODE
-    on the 1 ms grid."""
+    on the 1 ms grid (with the per-point costs the verdicts measured, by (scenario, grid))."""
     cvode = {name: t for name, h, rtol, _, _, t in cvode_rows if rtol == rt and h == h_ref}
-    fmi = {name: paired_difference(b, a) / (b["n_out"] - 1) for name, h, b, a in b_and_a() if h == h_ref}
     rows = []
     for name in scen:
         a = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
-        g = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=h_ref)
         one = pick(group="a", runner=RHS_ALONE, sc=name)
         chained = pick(group="a", runner=RHS_CHAINED, sc=name)
         if not (a and one and chained and all(timed(r[0]) for r in (a, one, chained))):
@@ -162,11 +160,10 @@ def floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, b_and_a, pai
         work = floor / a["rhs_evals"] - t1
         scipy = scipy_best.get(name)
         comm = b_floor = None
-        if g and timed(g[0]) and name in fmi:
-            n = g[0]["n_out"] - 1
-            t_end_s = g[0].get("end_interleaved_s") or a["median_s"]
-            comm = (g[0]["median_s"] - t_end_s) / n + fmi[name]
-            b_floor = floor + n * comm
+        key = (name, h_ref)
+        if key in dense_per_point and key in fmi_per_point:
+            comm = dense_per_point[key] + fmi_per_point[key]
+            b_floor = floor + round(scen[name]["t_end"] / h_ref) * comm
         rows.append((name, trials, tc, floor, a["median_s"], work / t1, scipy, comm, b_floor, cvode.get(name)))
     if not rows:
         return
@@ -517,6 +514,7 @@ def main():
     verdict("b at 1 kHz >= 50x (beta) / >= 10x (alpha) faster than the fastest SciPy method with t_eval at 1 kHz", res)
 
     res = []
+    dense_per_point = {}
     for name, sc in scen.items():
         end = pick(group="a", runner="Rust API auto", sc=name, rtol=rt, h=0.0)
         for h in (h_ref, h_ref / 10):
@@ -527,6 +525,7 @@ def main():
             # The runs to t_end only that alternated with the grid's, when recorded.
             t_end_s = g[0].get("end_interleaved_s") or end[0]["median_s"]
             per = (g[0]["median_s"] - t_end_s) / n
+            dense_per_point[name, h] = per
             res.append((per <= 150 * NS, f"{name}, {h*1e3:g} ms: ({fmt_t(g[0]['median_s'])} - {fmt_t(t_end_s)}) / "
                         f"{n:,} points = {per/NS:.0f} ns per communication point (target <= 150 ns)"))
     verdict("a communication step served from dense output costs <= 150 ns (a on a grid minus a to t_end, runs "
@@ -582,9 +581,11 @@ def main():
             "runs alternating)", res)
 
     res = []
+    fmi_per_point = {}
     for name, h, b, a in b_and_a():
         n = b["n_out"] - 1
         over = paired_difference(b, a) / n
+        fmi_per_point[name, h] = over
         res.append((over <= 25 * NS, f"{name}, {h*1e3:g} ms: median of b - a over "
                     f"{len(b['times'])} adjacent pairs of runs (b median {fmt_t(b['median_s'])}, a median "
                     f"{fmt_t(a['median_s'])}) / {n:,} points = {over/NS:.0f} ns"))
@@ -621,7 +622,7 @@ def main():
           "exponential and the division on its critical path, and an integrator pays it at every stage.")
         w("")
 
-    floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, b_and_a, paired_difference)
+    floors(w, scen, rt, h_ref, pick, timed, cvode_rows, scipy_best, dense_per_point, fmi_per_point)
 
     w("## Summary")
     w("")
