@@ -67,6 +67,43 @@ pub fn guard(
     }
 }
 
+/// [`Instance::set_inputs_fast`] on the instance behind `c`: the call of a master that sets its
+/// connected inputs before every step, answered before the general path sets up its frame and
+/// its argument checks' messages. `false` (an unknown handle, a NULL array, a count
+/// that differs, any set the shortcut does not take) leaves the call to the general path,
+/// which reports what is wrong.
+///
+/// # Safety
+/// As [`slice`] for `vr` and `value`.
+#[inline(always)]
+pub unsafe fn set_inputs_fast(
+    registry: &Registry<Component>,
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    value: *const f64,
+    nvalue: usize,
+) -> bool {
+    let Some(comp) = component(registry, c) else {
+        return false;
+    };
+    if nvr != nvalue || (nvr > 0 && (vr.is_null() || value.is_null())) {
+        return false;
+    }
+    // SAFETY: non-NULL (checked) and valid for `nvr` values (the caller's guarantee).
+    let (vrs, values) = unsafe {
+        (
+            std::slice::from_raw_parts(vr, nvr),
+            std::slice::from_raw_parts(value, nvr),
+        )
+    };
+    // The shortcut cannot panic; the barrier costs nothing where nothing can unwind.
+    catch_unwind(AssertUnwindSafe(|| {
+        comp.instance.set_inputs_fast(vrs, values)
+    }))
+    .unwrap_or(false)
+}
+
 /// A slice from a C array; NULL is allowed only for `n == 0`.
 ///
 /// # Safety

@@ -273,20 +273,55 @@ macro_rules! values {
             nvr: usize,
             value: $ptr,
         ) -> fmi2Status {
-            const F: &str = stringify!($fname);
-            guard(c, F, |inst| {
-                let vrs = tri!(unsafe { slice(inst, F, "vr", vr, nvr) });
-                let vals = tri!(unsafe { $slice(inst, F, "value", value, nvr) });
-                inst.$method(vrs, vals)
-            })
+            values!(@body $fname, c, vr, nvr, value, $slice, $method)
         }
     };
+    (@body $fname:ident, $c:ident, $vr:ident, $nvr:ident, $value:ident, $slice:ident, $method:ident) => {{
+        const F: &str = stringify!($fname);
+        guard($c, F, |inst| {
+            let vrs = tri!(unsafe { slice(inst, F, "vr", $vr, $nvr) });
+            let vals = tri!(unsafe { $slice(inst, F, "value", $value, $nvr) });
+            inst.$method(vrs, vals)
+        })
+    }};
 }
 
 values!(fmi2GetReal, *mut fmi2Real, slice_mut, get_real);
 values!(fmi2GetInteger, *mut fmi2Integer, slice_mut, get_integer);
 values!(fmi2GetBoolean, *mut fmi2Boolean, slice_mut, get_boolean);
-values!(fmi2SetReal, *const fmi2Real, slice, set_real);
+
+/// fmi2SetReal past its shortcut for inputs ([`ffi::set_inputs_fast`]): out of line, so that
+/// the shortcut needs no stack frame of its own.
+///
+/// # Safety
+/// As [`fmi2SetReal`].
+#[inline(never)]
+unsafe fn set_real_general(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    values!(@body fmi2SetReal, c, vr, nvr, value, slice, set_real)
+}
+
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 2.0 defines them (see the module documentation).
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetReal(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    // SAFETY: the importer's arguments, as FMI 2.0 defines them.
+    if unsafe { ffi::set_inputs_fast(&COMPONENTS, c, vr, nvr, value, nvr) } {
+        return fmi2OK;
+    }
+    // SAFETY: as above.
+    unsafe { set_real_general(c, vr, nvr, value) }
+}
+
 values!(fmi2SetInteger, *const fmi2Integer, slice, set_integer);
 values!(fmi2SetBoolean, *const fmi2Boolean, slice, set_boolean);
 

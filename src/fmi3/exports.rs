@@ -371,25 +371,70 @@ macro_rules! values {
             values: $ptr,
             nValues: usize,
         ) -> fmi3Status {
-            const F: &str = stringify!($fname);
-            guard(instance, F, |inst| {
-                let vrs =
-                    tri!(unsafe { value_references(inst, F, valueReferences, nValueReferences) });
-                let vals = tri!(unsafe { $slice(inst, F, "values", values, nValues) });
-                inst.$method(vrs, vals)
-            })
+            values!(@body $fname, instance, valueReferences, nValueReferences, values, nValues, $slice, $method)
         }
     };
+    (@body $fname:ident, $c:ident, $vr:ident, $nvr:ident, $values:ident, $n:ident, $slice:ident, $method:ident) => {{
+        const F: &str = stringify!($fname);
+        guard($c, F, |inst| {
+            let vrs = tri!(unsafe { value_references(inst, F, $vr, $nvr) });
+            let vals = tri!(unsafe { $slice(inst, F, "values", $values, $n) });
+            inst.$method(vrs, vals)
+        })
+    }};
 }
 
 values!(fmi3GetFloat64, *mut fmi3Float64, slice_mut, get_float64);
 values!(fmi3GetInt32, *mut fmi3Int32, slice_mut, get_int32);
 values!(fmi3GetInt64, *mut fmi3Int64, slice_mut, get_int64);
 values!(fmi3GetBoolean, *mut fmi3Boolean, slice_mut, get_boolean3);
-values!(fmi3SetFloat64, *const fmi3Float64, slice, set_float64);
 values!(fmi3SetInt32, *const fmi3Int32, slice, set_int32);
 values!(fmi3SetInt64, *const fmi3Int64, slice, set_int64);
 values!(fmi3SetBoolean, *const fmi3Boolean, slice, set_boolean3);
+
+/// # Safety
+/// Pointer arguments: NULL or valid as FMI 3.0 defines them (see the module documentation).
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFloat64(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3Float64,
+    nValues: usize,
+) -> fmi3Status {
+    // SAFETY: the importer's arguments, as FMI 3.0 defines them.
+    let done = unsafe {
+        ffi::set_inputs_fast(
+            &INSTANCES,
+            instance,
+            valueReferences,
+            nValueReferences,
+            values,
+            nValues,
+        )
+    };
+    if done {
+        return fmi3OK;
+    }
+    // SAFETY: as above.
+    unsafe { set_float64_general(instance, valueReferences, nValueReferences, values, nValues) }
+}
+
+/// fmi3SetFloat64 past its shortcut for inputs ([`ffi::set_inputs_fast`]): out of line, so
+/// that the shortcut needs no stack frame of its own.
+///
+/// # Safety
+/// As [`fmi3SetFloat64`].
+#[inline(never)]
+unsafe fn set_float64_general(
+    instance: fmi3Instance,
+    valueReferences: *const fmi3ValueReference,
+    nValueReferences: usize,
+    values: *const fmi3Float64,
+    nValues: usize,
+) -> fmi3Status {
+    values!(@body fmi3SetFloat64, instance, valueReferences, nValueReferences, values, nValues, slice, set_float64)
+}
 
 /// The gets and sets of the types this FMU has no variables of (the arguments between
 /// `nValueReferences` and `nValues` are never read): no value references is a call that does

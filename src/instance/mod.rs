@@ -507,22 +507,19 @@ impl Instance {
         self.run(&func::GET_STRING, |_| no_strings(vrs))
     }
 
-    #[inline]
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
-        // A set of inputs (and of unchanged tunable parameters) is allowed in every state where
-        // it is recognized, and cannot fail; only a call log (when asked for) needs the general
-        // path.
-        if !self.enabled(LogCategory::Calls)
+    /// A set of inputs (and of unchanged tunable parameters) answered by
+    /// [`Core::set_inputs_fast`]: `true` if done. Such a set is allowed in every state where it
+    /// is recognized and cannot fail; only a call log (when asked for) needs the general path.
+    /// The C entries try this first, and [`Self::set_real`] (or `set_float64`) when it is
+    /// `false`.
+    #[inline(always)]
+    pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        !self.enabled(LogCategory::Calls)
             && dispatch!(&mut self.core, c => c.set_inputs_fast(vrs, values))
-        {
-            return Status::Ok;
-        }
-        self.set_real_general(vrs, values)
     }
 
-    /// Out of line, so that the fast path's frame stays small.
-    #[inline(never)]
-    fn set_real_general(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+    /// fmi2SetReal: every set, checked ([`Self::set_inputs_fast`] is the shortcut).
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
         self.run(
             &func::SET_REAL,
             |c| dispatch!(c, c => c.set_real(vrs, values)),

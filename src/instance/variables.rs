@@ -8,6 +8,7 @@
 //! the defaults live only in [`crate::model::PARAMS`], [`crate::model::Options`] and the
 //! instance.
 
+use crate::model::params::{TUNABLES, TUNABLE_COUNT};
 use crate::model::{Bound, InputVar, ParamId, ReferenceSource, System};
 use crate::solver::Method;
 
@@ -848,46 +849,51 @@ static READ_TARGETS: [[ReadTarget; LOOKUP_LEN]; 2] = {
     t
 };
 
-/// What a Real value reference is to a set after initialization: an input, a tunable
-/// parameter, or neither (fixed parameters, outputs, unknown references).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RealTarget {
-    None,
-    Input(InputVar),
-    Tunable(ParamId),
-}
+/// How many Reals a set after initialization may write: the inputs, then the tunable
+/// parameters ([`TUNABLES`]). Their current values, in this order, are the core's
+/// `settable_values`.
+pub const SETTABLE: usize = InputVar::ALL.len() + TUNABLE_COUNT;
 
-/// `vr -> RealTarget` for alpha (`[0]`) and beta (`[1]`), built at compile time: the test
-/// for an unchanged set (a master that sets every connected input before every step) reads
-/// one entry per value instead of the whole variable.
-static REAL_TARGETS: [[RealTarget; LOOKUP_LEN]; 2] = {
-    let mut t = [[RealTarget::None; LOOKUP_LEN]; 2];
+/// `vr -> slot` in the order of [`SETTABLE`] for alpha (`[0]`) and beta (`[1]`), built at
+/// compile time; `u8::MAX` for every other Real (fixed parameters, outputs, unknown
+/// references). The test for an unchanged set (a master that sets every connected input before
+/// every step) reads one entry and one value per set value.
+static SET_SLOTS: [[u8; LOOKUP_LEN]; 2] = {
+    let mut t = [[u8::MAX; LOOKUP_LEN]; 2];
     let mut i = 0;
     while i < VARIABLES.len() {
         let v = &VARIABLES[i];
-        let target = match (v.kind, v.causality, v.variability, v.slot) {
-            (Kind::Real, Causality::Input, _, Slot::Input(u)) => RealTarget::Input(u),
+        let slot = match (v.kind, v.causality, v.variability, v.slot) {
+            (Kind::Real, Causality::Input, _, Slot::Input(u)) => u.index(),
             (Kind::Real, Causality::Parameter, Variability::Tunable, Slot::Param(id)) => {
-                RealTarget::Tunable(id)
+                InputVar::ALL.len() + tunable_position(id)
             }
-            _ => RealTarget::None,
+            _ => u8::MAX as usize,
         };
         if v.in_system(System::Alpha) {
-            t[0][v.vr as usize] = target;
+            t[0][v.vr as usize] = slot as u8;
         }
-        t[1][v.vr as usize] = target;
+        t[1][v.vr as usize] = slot as u8;
         i += 1;
     }
     t
 };
 
-/// `vr -> RealTarget` of `system` (index with the value reference; missing entries are
-/// [`RealTarget::None`]).
+/// The position of `id` in [`TUNABLES`] (a compile-time error if it is not tunable).
+const fn tunable_position(id: ParamId) -> usize {
+    let mut k = 0;
+    while TUNABLES[k] as usize != id as usize {
+        k += 1;
+    }
+    k
+}
+
+/// `vr -> slot` of `system` ([`SET_SLOTS`]; index with the value reference).
 #[inline]
-pub fn real_targets(system: System) -> &'static [RealTarget; LOOKUP_LEN] {
+pub fn set_slots(system: System) -> &'static [u8; LOOKUP_LEN] {
     match system {
-        System::Alpha => &REAL_TARGETS[0],
-        System::Beta => &REAL_TARGETS[1],
+        System::Alpha => &SET_SLOTS[0],
+        System::Beta => &SET_SLOTS[1],
     }
 }
 
@@ -1094,6 +1100,46 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The compile-time slot table of unchanged sets agrees with the general lookup: inputs in
+    /// their order, then the tunable parameters in the order of `TUNABLES`, nothing else.
+    #[test]
+    fn set_slots_agree_with_the_variable_table() {
+        let tunables: Vec<ParamId> = crate::model::PARAMS
+            .iter()
+            .filter(|s| s.tunable)
+            .map(|s| s.id)
+            .collect();
+        assert_eq!(TUNABLES.to_vec(), tunables);
+        assert_eq!(SETTABLE, InputVar::ALL.len() + tunables.len());
+        for system in [System::Alpha, System::Beta] {
+            let mut seen = vec![false; SETTABLE];
+            for vr in 0..(LOOKUP_LEN as u32 + 3) {
+                let expected = find(system, vr).and_then(|v| match (v.kind, v.causality, v.slot) {
+                    (Kind::Real, Causality::Input, Slot::Input(u)) => Some(u.index()),
+                    (Kind::Real, Causality::Parameter, Slot::Param(id))
+                        if v.variability == Variability::Tunable =>
+                    {
+                        tunables
+                            .iter()
+                            .position(|&t| t == id)
+                            .map(|k| InputVar::ALL.len() + k)
+                    }
+                    _ => None,
+                });
+                let slot = set_slots(system)
+                    .get(vr as usize)
+                    .map(|&s| s as usize)
+                    .filter(|&s| s != u8::MAX as usize);
+                assert_eq!(slot, expected, "{system:?} vr {vr}");
+                if let Some(s) = slot {
+                    assert!(!seen[s], "{system:?}: slot {s} twice");
+                    seen[s] = true;
+                }
+            }
+            assert!(seen.iter().all(|&b| b), "{system:?}: {seen:?}");
         }
     }
 

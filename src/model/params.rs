@@ -228,6 +228,39 @@ impl ParamId {
     }
 }
 
+/// How many parameters are [`ParamSpec::tunable`].
+pub const TUNABLE_COUNT: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < PARAMS.len() {
+        n += PARAMS[i].tunable as usize;
+        i += 1;
+    }
+    n
+};
+
+/// The tunable parameters, in [`PARAMS`] order.
+pub const TUNABLES: [ParamId; TUNABLE_COUNT] = {
+    let mut t = [ParamId::ALL[0]; TUNABLE_COUNT];
+    let (mut i, mut k) = (0, 0);
+    while i < PARAMS.len() {
+        if PARAMS[i].tunable {
+            t[k] = PARAMS[i].id;
+            k += 1;
+        }
+        i += 1;
+    }
+    t
+};
+
+impl Params {
+    /// The values of [`TUNABLES`], in that order.
+    #[inline(always)]
+    pub fn tunable_values(&self) -> [f64; TUNABLE_COUNT] {
+        TUNABLES.map(|id| self.value(id))
+    }
+}
+
 /// Where the reference trajectory comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

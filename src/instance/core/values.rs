@@ -2,8 +2,7 @@
 //! analysis that a retuned parameter refreshes.
 
 use super::*;
-use crate::instance::variables::RealTarget;
-use crate::model::{OutputVar, Reference};
+use crate::model::{InputVar, OutputVar, Reference};
 
 impl<const N: usize> Core<N>
 where
@@ -280,50 +279,97 @@ where
         self.set_real_checked(vrs, values)
     }
 
+    /// Where a set of reals may skip the general path: `None` outside the states where
+    /// fmi2SetReal sets inputs, else how many slots of [`variables::SETTABLE`] it may write
+    /// (the inputs, and where they are settable too, the tunable parameters).
+    #[inline(always)]
+    fn fast_sets(&self) -> Option<usize> {
+        use FmiState::*;
+        match (self.fmu_type, self.state) {
+            (FmuType::CoSimulation, StepComplete) | (FmuType::ModelExchange, EventMode) => {
+                Some(variables::SETTABLE)
+            }
+            (_, StepComplete | EventMode | ContinuousTimeMode) => Some(InputVar::ALL.len()),
+            _ => None,
+        }
+    }
+
+    /// The current values of the Reals a set after initialization may write, in the slot order
+    /// of [`variables::SETTABLE`]: copies, so that each set value costs one indexed load.
+    #[inline(always)]
+    fn settable_values(&self) -> [f64; variables::SETTABLE] {
+        let mut v = [0.0; variables::SETTABLE];
+        let (inputs, gains) = v.split_at_mut(InputVar::ALL.len());
+        inputs.copy_from_slice(&self.inputs.to_array());
+        gains.copy_from_slice(&self.stage.params.tunable_values());
+        v
+    }
+
     /// The call of a master that sets its connected inputs before every step, answered without
     /// the general path's setup: `true` if every value is a finite value of a Real input, or of
     /// a tunable parameter that it leaves unchanged (bit for bit), after initialization; then the
     /// inputs are set as `set_real` sets them (an unchanged one changes nothing). `false`
-    /// changes nothing and leaves the call to `set_real`. The states admitted are those where
-    /// `fmi2SetReal` is allowed, so a `true` here needs no call-sequence check.
+    /// changes nothing and leaves the call to `set_real`. The states admitted are those of
+    /// [`Self::fast_sets`], where `fmi2SetReal` is allowed, so a `true` here needs no
+    /// call-sequence check.
+    ///
+    /// A set that changes nothing is answered here, in code that calls nothing and cannot
+    /// panic, so that the C entry answers it without a stack frame of saved registers; one that
+    /// changes a value goes on in [`Self::set_inputs_changed`].
     #[inline(always)]
     pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        use FmiState::*;
-        let st = self.state;
-        if !matches!(st, StepComplete | EventMode | ContinuousTimeMode) {
+        let Some(limit) = self.fast_sets() else {
             return false;
-        }
-        let tunable_ok = match self.fmu_type {
-            FmuType::CoSimulation => st == StepComplete,
-            FmuType::ModelExchange => st == EventMode,
         };
-        let targets = variables::real_targets(self.system());
-        let mut inputs = self.inputs.to_array();
-        let params = &self.stage.params;
-        let mut changed = false;
+        let slots = variables::set_slots(self.system());
+        let current = self.settable_values();
         for (&vr, &value) in vrs.iter().zip(values) {
-            let current = match targets.get(vr as usize) {
-                Some(RealTarget::Input(i)) => &mut inputs[i.index()],
-                Some(&RealTarget::Tunable(id)) if tunable_ok => {
-                    if params.value(id).to_bits() != value.to_bits() {
-                        return false;
-                    }
-                    continue;
+            let same = match slots.get(vr as usize).map(|&s| s as usize) {
+                Some(s) if s < limit => {
+                    current.get(s).map(|c| c.to_bits()) == Some(value.to_bits())
                 }
                 _ => return false,
             };
-            // The current value is finite: only a change needs the check.
-            if current.to_bits() != value.to_bits() {
-                if !value.is_finite() {
+            if !same {
+                return self.set_inputs_changed(vrs, values);
+            }
+        }
+        true
+    }
+
+    /// [`Self::set_inputs_fast`] for a set that changes a value: out of line, so that the test
+    /// for an unchanged set stays small.
+    #[inline(never)]
+    fn set_inputs_changed(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        let Some(limit) = self.fast_sets() else {
+            return false;
+        };
+        let slots = variables::set_slots(self.system());
+        let mut current = self.settable_values();
+        let mut changed = false;
+        for (&vr, &value) in vrs.iter().zip(values) {
+            let slot = match slots.get(vr as usize).map(|&s| s as usize) {
+                Some(s) if s < limit => s,
+                _ => return false,
+            };
+            let Some(c) = current.get_mut(slot) else {
+                return false;
+            };
+            // The current value is finite: only a change needs the check. A changed tunable
+            // parameter takes the general path (it retunes the controller).
+            if c.to_bits() != value.to_bits() {
+                if slot >= InputVar::ALL.len() || !value.is_finite() {
                     return false;
                 }
-                *current = value;
+                *c = value;
                 changed = true;
             }
         }
         if changed {
             // As `apply_reals`: the state stays continuous, the integrator keeps its step size
             // controller.
+            let mut inputs = [0.0; InputVar::ALL.len()];
+            inputs.copy_from_slice(&current[..InputVar::ALL.len()]);
             self.inputs = Inputs::from_array(inputs);
             self.integrator.input_changed();
             self.sync_input_signal();
@@ -569,5 +615,62 @@ where
         self.stage.input.t0 = self.time;
         self.stage.input.value = self.inputs;
         self.stage.input.slope = self.slopes;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::TUNABLES;
+
+    /// Each slot of the unchanged-set test holds the value that fmi2GetReal reads for its
+    /// variable, and a set of every settable variable to its value is taken as unchanged while
+    /// one that differs in a single bit of any value is not.
+    fn check<const N: usize>(system: System)
+    where
+        Stage<N>: StageModel<N>,
+    {
+        let mut core = Core::<N>::new(FmuType::CoSimulation);
+        core.inputs = Inputs::from_array([1.25, 2.5, 3.75, 5.0]);
+        for (k, &id) in TUNABLES.iter().enumerate() {
+            *core.stage.params.value_mut(id) = 100.0 + k as f64;
+        }
+        core.state = FmiState::StepComplete;
+        let slots = variables::set_slots(system);
+        let vrs: Vec<u32> = (0..slots.len() as u32)
+            .filter(|&vr| slots[vr as usize] != u8::MAX)
+            .collect();
+        assert_eq!(vrs.len(), variables::SETTABLE, "{system:?}");
+        let mut values = vec![0.0; vrs.len()];
+        core.get_real(&vrs, &mut values).unwrap();
+        let current = core.settable_values();
+        for (&vr, &v) in vrs.iter().zip(&values) {
+            assert_eq!(
+                current[slots[vr as usize] as usize], v,
+                "{system:?} vr {vr}"
+            );
+        }
+        let before = (core.inputs, core.stage.params);
+        assert!(core.set_inputs_fast(&vrs, &values), "{system:?}");
+        assert_eq!((core.inputs, core.stage.params), before);
+        for k in 0..vrs.len() {
+            let mut other = values.clone();
+            other[k] = f64::from_bits(other[k].to_bits() ^ 1);
+            let tunable = slots[vrs[k] as usize] as usize >= InputVar::ALL.len();
+            // A changed input is taken (and set); a changed gain is left to the general path.
+            assert_eq!(
+                core.set_inputs_fast(&vrs, &other),
+                !tunable,
+                "{system:?} vr {}",
+                vrs[k]
+            );
+            assert!(core.set_inputs_fast(&vrs, &values), "{system:?}");
+        }
+    }
+
+    #[test]
+    fn settable_slots_hold_their_variables_values() {
+        check::<4>(System::Alpha);
+        check::<6>(System::Beta);
     }
 }
