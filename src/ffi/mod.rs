@@ -67,16 +67,16 @@ pub fn guard(
     }
 }
 
-/// [`Instance::set_inputs_fast`] on the instance behind `c`: the call of a master that sets its
-/// connected inputs before every step, answered before the general path sets up its frame and
-/// its argument checks' messages. `false` (an unknown handle, a NULL array, a count
-/// that differs, any set the shortcut does not take) leaves the call to the general path,
-/// which reports what is wrong.
+/// [`Instance::set_inputs_unchanged`] on the instance behind `c`: the call of a master that
+/// sets its connected inputs before every step to the values they have, answered before the
+/// general path sets up its frame and its argument checks' messages. `false` (an unknown
+/// handle, a NULL array, a count that differs, any set that changes or cannot change a value)
+/// leaves the call to the general path, which sets the values or reports what is wrong.
 ///
 /// # Safety
 /// As [`slice`] for `vr` and `value`.
 #[inline(always)]
-pub unsafe fn set_inputs_fast(
+pub unsafe fn set_inputs_unchanged(
     registry: &Registry<Component>,
     c: *mut c_void,
     vr: *const u32,
@@ -97,9 +97,9 @@ pub unsafe fn set_inputs_fast(
             std::slice::from_raw_parts(value, nvr),
         )
     };
-    // The shortcut cannot panic; the barrier costs nothing where nothing can unwind.
+    // The test cannot panic; the barrier costs nothing where nothing can unwind.
     catch_unwind(AssertUnwindSafe(|| {
-        comp.instance.set_inputs_fast(vrs, values)
+        comp.instance.set_inputs_unchanged(vrs, values)
     }))
     .unwrap_or(false)
 }

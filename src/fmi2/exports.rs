@@ -290,8 +290,8 @@ values!(fmi2GetReal, *mut fmi2Real, slice_mut, get_real);
 values!(fmi2GetInteger, *mut fmi2Integer, slice_mut, get_integer);
 values!(fmi2GetBoolean, *mut fmi2Boolean, slice_mut, get_boolean);
 
-/// fmi2SetReal past its shortcut for inputs ([`ffi::set_inputs_fast`]): out of line, so that
-/// the shortcut needs no stack frame of its own.
+/// fmi2SetReal past its shortcut for unchanged inputs ([`ffi::set_inputs_unchanged`]): out of
+/// line, so that the shortcut needs no stack frame of its own.
 ///
 /// # Safety
 /// As [`fmi2SetReal`].
@@ -315,7 +315,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     value: *const fmi2Real,
 ) -> fmi2Status {
     // SAFETY: the importer's arguments, as FMI 2.0 defines them.
-    if unsafe { ffi::set_inputs_fast(&COMPONENTS, c, vr, nvr, value, nvr) } {
+    if unsafe { ffi::set_inputs_unchanged(&COMPONENTS, c, vr, nvr, value, nvr) } {
         return fmi2OK;
     }
     // SAFETY: as above.

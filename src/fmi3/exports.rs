@@ -404,7 +404,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
 ) -> fmi3Status {
     // SAFETY: the importer's arguments, as FMI 3.0 defines them.
     let done = unsafe {
-        ffi::set_inputs_fast(
+        ffi::set_inputs_unchanged(
             &INSTANCES,
             instance,
             valueReferences,
@@ -420,8 +420,8 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     unsafe { set_float64_general(instance, valueReferences, nValueReferences, values, nValues) }
 }
 
-/// fmi3SetFloat64 past its shortcut for inputs ([`ffi::set_inputs_fast`]): out of line, so
-/// that the shortcut needs no stack frame of its own.
+/// fmi3SetFloat64 past its shortcut for unchanged inputs ([`ffi::set_inputs_unchanged`]): out
+/// of line, so that the shortcut needs no stack frame of its own.
 ///
 /// # Safety
 /// As [`fmi3SetFloat64`].

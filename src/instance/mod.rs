@@ -507,19 +507,29 @@ impl Instance {
         self.run(&func::GET_STRING, |_| no_strings(vrs))
     }
 
-    /// A set of inputs (and of unchanged tunable parameters) answered by
-    /// [`Core::set_inputs_fast`]: `true` if done. Such a set is allowed in every state where it
-    /// is recognized and cannot fail; only a call log (when asked for) needs the general path.
-    /// The C entries try this first, and [`Self::set_real`] (or `set_float64`) when it is
-    /// `false`.
+    /// A set of inputs and tunable parameters to the values they have, answered by
+    /// [`Core::set_inputs_unchanged`]: `true` if so (it changes nothing). Only a call log
+    /// (when asked for) needs the general path. The C entries try this first, and
+    /// [`Self::set_real`] (or `set_float64`) when it is `false`.
     #[inline(always)]
-    pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+    pub fn set_inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        !self.enabled(LogCategory::Calls)
+            && dispatch!(&self.core, c => c.set_inputs_unchanged(vrs, values))
+    }
+
+    /// The sets [`Core::set_inputs_fast`] takes: allowed in every state where it takes them,
+    /// and they cannot fail, so only a call log (when asked for) needs the general path.
+    #[inline(always)]
+    fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
         !self.enabled(LogCategory::Calls)
             && dispatch!(&mut self.core, c => c.set_inputs_fast(vrs, values))
     }
 
-    /// fmi2SetReal: every set, checked ([`Self::set_inputs_fast`] is the shortcut).
+    /// fmi2SetReal ([`Self::set_inputs_unchanged`] is tried before).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        if self.set_inputs_fast(vrs, values) {
+            return Status::Ok;
+        }
         self.run(
             &func::SET_REAL,
             |c| dispatch!(c, c => c.set_real(vrs, values)),

@@ -358,9 +358,12 @@ impl Instance {
 
     /// As fmi2SetReal (the core checks every value before it changes any), with the FMI 3.0
     /// wording of a type error. As there, the C entry first tries
-    /// [`Instance::set_inputs_fast`] (whose states are those where fmi3SetFloat64 is allowed,
-    /// the same as fmi2SetReal's).
+    /// [`Instance::set_inputs_unchanged`], and inputs are set without the call-sequence check
+    /// (their states are those where fmi3SetFloat64 is allowed, the same as fmi2SetReal's).
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Status {
+        if vrs.len() == values.len() && self.set_inputs_fast(vrs, values) {
+            return Status::Ok;
+        }
         let sys = self.system();
         self.run(&func3::SET_FLOAT64, |c| {
             Self::check_count(vrs.len(), values.len())?;

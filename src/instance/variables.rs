@@ -760,7 +760,7 @@ const OTHER_VARIABLES: [Variable; 33] = [
     },
 ];
 
-const LOOKUP_LEN: usize = 64;
+pub const LOOKUP_LEN: usize = 64;
 
 /// `vr -> position in VARIABLES` (255: none), built at compile time.
 static LOOKUP: [u8; LOOKUP_LEN] = {
@@ -854,26 +854,36 @@ static READ_TARGETS: [[ReadTarget; LOOKUP_LEN]; 2] = {
 /// `settable_values`.
 pub const SETTABLE: usize = InputVar::ALL.len() + TUNABLE_COUNT;
 
-/// `vr -> slot` in the order of [`SETTABLE`] for alpha (`[0]`) and beta (`[1]`), built at
-/// compile time; `u8::MAX` for every other Real (fixed parameters, outputs, unknown
-/// references). The test for an unchanged set (a master that sets every connected input before
-/// every step) reads one entry and one value per set value.
-static SET_SLOTS: [[u8; LOOKUP_LEN]; 2] = {
-    let mut t = [[u8::MAX; LOOKUP_LEN]; 2];
+/// `vr -> slot` in the order of [`SETTABLE`], built at compile time: `[0]` where only the inputs
+/// may be set (ME continuous-time mode, for one), `[1]` where the tunable parameters may be
+/// set too; in each, alpha (`[0]`) and beta (`[1]`). `u8::MAX` for every other Real (fixed
+/// parameters, outputs, unknown references). The test for an unchanged set (a master that sets
+/// every connected input before every step) reads one entry and one value per set value.
+static SET_SLOTS: [[[u8; LOOKUP_LEN]; 2]; 2] = {
+    let mut t = [[[u8::MAX; LOOKUP_LEN]; 2]; 2];
     let mut i = 0;
     while i < VARIABLES.len() {
         let v = &VARIABLES[i];
-        let slot = match (v.kind, v.causality, v.variability, v.slot) {
-            (Kind::Real, Causality::Input, _, Slot::Input(u)) => u.index(),
+        let (slot, inputs_only) = match (v.kind, v.causality, v.variability, v.slot) {
+            (Kind::Real, Causality::Input, _, Slot::Input(u)) => (u.index(), true),
             (Kind::Real, Causality::Parameter, Variability::Tunable, Slot::Param(id)) => {
-                InputVar::ALL.len() + tunable_position(id)
+                (InputVar::ALL.len() + tunable_position(id), false)
             }
-            _ => u8::MAX as usize,
+            _ => (u8::MAX as usize, true),
         };
-        if v.in_system(System::Alpha) {
-            t[0][v.vr as usize] = slot as u8;
+        let mut tunables = 0;
+        while tunables < 2 {
+            let s = if inputs_only || tunables == 1 {
+                slot
+            } else {
+                u8::MAX as usize
+            };
+            if v.in_system(System::Alpha) {
+                t[tunables][0][v.vr as usize] = s as u8;
+            }
+            t[tunables][1][v.vr as usize] = s as u8;
+            tunables += 1;
         }
-        t[1][v.vr as usize] = slot as u8;
         i += 1;
     }
     t
@@ -888,12 +898,14 @@ const fn tunable_position(id: ParamId) -> usize {
     k
 }
 
-/// `vr -> slot` of `system` ([`SET_SLOTS`]; index with the value reference).
+/// `vr -> slot` of `system` ([`SET_SLOTS`]; index with the value reference), with the tunable
+/// parameters' slots if `tunables`.
 #[inline]
-pub fn set_slots(system: System) -> &'static [u8; LOOKUP_LEN] {
+pub fn set_slots(system: System, tunables: bool) -> &'static [u8; LOOKUP_LEN] {
+    let t = &SET_SLOTS[tunables as usize];
     match system {
-        System::Alpha => &SET_SLOTS[0],
-        System::Beta => &SET_SLOTS[1],
+        System::Alpha => &t[0],
+        System::Beta => &t[1],
     }
 }
 
@@ -1129,11 +1141,20 @@ mod tests {
                     }
                     _ => None,
                 });
-                let slot = set_slots(system)
+                let slot = set_slots(system, true)
                     .get(vr as usize)
                     .map(|&s| s as usize)
                     .filter(|&s| s != u8::MAX as usize);
                 assert_eq!(slot, expected, "{system:?} vr {vr}");
+                let input = set_slots(system, false)
+                    .get(vr as usize)
+                    .map(|&s| s as usize)
+                    .filter(|&s| s != u8::MAX as usize);
+                assert_eq!(
+                    input,
+                    expected.filter(|&s| s < InputVar::ALL.len()),
+                    "{system:?} vr {vr}, inputs only"
+                );
                 if let Some(s) = slot {
                     assert!(!seen[s], "{system:?}: slot {s} twice");
                     seen[s] = true;

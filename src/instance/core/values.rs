@@ -280,18 +280,17 @@ where
     }
 
     /// Where a set of reals may skip the general path: `None` outside the states where
-    /// fmi2SetReal sets inputs, else how many slots of [`variables::SETTABLE`] it may write
-    /// (the inputs, and where they are settable too, the tunable parameters).
+    /// fmi2SetReal sets inputs, else the slots of [`variables::SETTABLE`] it may write (the
+    /// inputs, and where they are settable too, the tunable parameters).
     #[inline(always)]
-    fn fast_sets(&self) -> Option<usize> {
+    fn fast_sets(&self) -> Option<&'static [u8; variables::LOOKUP_LEN]> {
         use FmiState::*;
-        match (self.fmu_type, self.state) {
-            (FmuType::CoSimulation, StepComplete) | (FmuType::ModelExchange, EventMode) => {
-                Some(variables::SETTABLE)
-            }
-            (_, StepComplete | EventMode | ContinuousTimeMode) => Some(InputVar::ALL.len()),
-            _ => None,
-        }
+        let tunables = match (self.fmu_type, self.state) {
+            (FmuType::CoSimulation, StepComplete) | (FmuType::ModelExchange, EventMode) => true,
+            (_, StepComplete | EventMode | ContinuousTimeMode) => false,
+            _ => return None,
+        };
+        Some(variables::set_slots(self.system(), tunables))
     }
 
     /// The current values of the Reals a set after initialization may write, in the slot order
@@ -305,53 +304,42 @@ where
         v
     }
 
-    /// The call of a master that sets its connected inputs before every step, answered without
-    /// the general path's setup: `true` if every value is a finite value of a Real input, or of
-    /// a tunable parameter that it leaves unchanged (bit for bit), after initialization; then the
-    /// inputs are set as `set_real` sets them (an unchanged one changes nothing). `false`
-    /// changes nothing and leaves the call to `set_real`. The states admitted are those of
-    /// [`Self::fast_sets`], where `fmi2SetReal` is allowed, so a `true` here needs no
-    /// call-sequence check.
-    ///
-    /// A set that changes nothing is answered here, in code that calls nothing and cannot
-    /// panic, so that the C entry answers it without a stack frame of saved registers; one that
-    /// changes a value goes on in [`Self::set_inputs_changed`].
+    /// The call of a master that sets its connected inputs before every step to the values they
+    /// have: `true` if every value is the current value (bit for bit) of a Real input, or of a
+    /// tunable parameter, in a state of [`Self::fast_sets`] (where `fmi2SetReal` is allowed, so
+    /// that a `true` needs no call-sequence check). Such a set changes nothing. It reads only,
+    /// calls nothing and cannot panic, so that the C entry answers it without a stack frame of
+    /// saved registers; `false` leaves the call to `set_real`.
     #[inline(always)]
-    pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        let Some(limit) = self.fast_sets() else {
+    pub fn set_inputs_unchanged(&self, vrs: &[u32], values: &[f64]) -> bool {
+        let Some(slots) = self.fast_sets() else {
             return false;
         };
-        let slots = variables::set_slots(self.system());
         let current = self.settable_values();
         for (&vr, &value) in vrs.iter().zip(values) {
-            let same = match slots.get(vr as usize).map(|&s| s as usize) {
-                Some(s) if s < limit => {
-                    current.get(s).map(|c| c.to_bits()) == Some(value.to_bits())
-                }
-                _ => return false,
-            };
-            if !same {
-                return self.set_inputs_changed(vrs, values);
+            let c = slots
+                .get(vr as usize)
+                .and_then(|&s| current.get(s as usize));
+            if c.map(|c| c.to_bits()) != Some(value.to_bits()) {
+                return false;
             }
         }
         true
     }
 
-    /// [`Self::set_inputs_fast`] for a set that changes a value: out of line, so that the test
-    /// for an unchanged set stays small.
-    #[inline(never)]
-    fn set_inputs_changed(&mut self, vrs: &[u32], values: &[f64]) -> bool {
-        let Some(limit) = self.fast_sets() else {
+    /// The call of a master that sets its connected inputs before every step, answered without
+    /// the general path's setup: `true` if every value is a finite value of a Real input, or of
+    /// a tunable parameter that it leaves unchanged (bit for bit), in a state of
+    /// [`Self::fast_sets`]; then the inputs are set as `set_real` sets them (an unchanged one
+    /// changes nothing). `false` changes nothing and leaves the call to `set_real`.
+    pub fn set_inputs_fast(&mut self, vrs: &[u32], values: &[f64]) -> bool {
+        let Some(slots) = self.fast_sets() else {
             return false;
         };
-        let slots = variables::set_slots(self.system());
         let mut current = self.settable_values();
         let mut changed = false;
         for (&vr, &value) in vrs.iter().zip(values) {
-            let slot = match slots.get(vr as usize).map(|&s| s as usize) {
-                Some(s) if s < limit => s,
-                _ => return false,
-            };
+            let slot = slots.get(vr as usize).map_or(usize::MAX, |&s| s as usize);
             let Some(c) = current.get_mut(slot) else {
                 return false;
             };
@@ -636,7 +624,7 @@ mod tests {
             *core.stage.params.value_mut(id) = 100.0 + k as f64;
         }
         core.state = FmiState::StepComplete;
-        let slots = variables::set_slots(system);
+        let slots = variables::set_slots(system, true);
         let vrs: Vec<u32> = (0..slots.len() as u32)
             .filter(|&vr| slots[vr as usize] != u8::MAX)
             .collect();
@@ -651,12 +639,18 @@ mod tests {
             );
         }
         let before = (core.inputs, core.stage.params);
+        assert!(core.set_inputs_unchanged(&vrs, &values), "{system:?}");
         assert!(core.set_inputs_fast(&vrs, &values), "{system:?}");
         assert_eq!((core.inputs, core.stage.params), before);
         for k in 0..vrs.len() {
             let mut other = values.clone();
             other[k] = f64::from_bits(other[k].to_bits() ^ 1);
             let tunable = slots[vrs[k] as usize] as usize >= InputVar::ALL.len();
+            assert!(
+                !core.set_inputs_unchanged(&vrs, &other),
+                "{system:?} vr {}",
+                vrs[k]
+            );
             // A changed input is taken (and set); a changed gain is left to the general path.
             assert_eq!(
                 core.set_inputs_fast(&vrs, &other),
