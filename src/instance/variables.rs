@@ -860,33 +860,34 @@ pub const SETTABLE: usize = InputVar::ALL.len() + TUNABLE_COUNT;
 /// parameters, outputs, unknown references). The test for an unchanged set (a master that sets
 /// every connected input before every step) reads one entry and one value per set value.
 static SET_SLOTS: [[[u8; LOOKUP_LEN]; 2]; 2] = {
-    let mut t = [[[u8::MAX; LOOKUP_LEN]; 2]; 2];
+    let mut all = [[u8::MAX; LOOKUP_LEN]; 2];
     let mut i = 0;
     while i < VARIABLES.len() {
         let v = &VARIABLES[i];
-        let (slot, inputs_only) = match (v.kind, v.causality, v.variability, v.slot) {
-            (Kind::Real, Causality::Input, _, Slot::Input(u)) => (u.index(), true),
+        let slot = match (v.kind, v.causality, v.variability, v.slot) {
+            (Kind::Real, Causality::Input, _, Slot::Input(u)) => u.index(),
             (Kind::Real, Causality::Parameter, Variability::Tunable, Slot::Param(id)) => {
-                (InputVar::ALL.len() + tunable_position(id), false)
+                InputVar::ALL.len() + tunable_position(id)
             }
-            _ => (u8::MAX as usize, true),
+            _ => u8::MAX as usize,
         };
-        let mut tunables = 0;
-        while tunables < 2 {
-            let s = if inputs_only || tunables == 1 {
-                slot
-            } else {
-                u8::MAX as usize
-            };
-            if v.in_system(System::Alpha) {
-                t[tunables][0][v.vr as usize] = s as u8;
-            }
-            t[tunables][1][v.vr as usize] = s as u8;
-            tunables += 1;
+        if v.in_system(System::Alpha) {
+            all[0][v.vr as usize] = slot as u8;
         }
+        all[1][v.vr as usize] = slot as u8;
         i += 1;
     }
-    t
+    // Inputs only: the same without the tunable parameters' slots.
+    let mut inputs = all;
+    let mut k = 0;
+    while k < 2 * LOOKUP_LEN {
+        let s = &mut inputs[k / LOOKUP_LEN][k % LOOKUP_LEN];
+        if *s != u8::MAX && *s as usize >= InputVar::ALL.len() {
+            *s = u8::MAX;
+        }
+        k += 1;
+    }
+    [inputs, all]
 };
 
 /// The position of `id` in [`TUNABLES`] (a compile-time error if it is not tunable).
